@@ -1,0 +1,1 @@
+"""Facts shared by every AMOS package: names, timing and sensor layout (no rclpy here)."""

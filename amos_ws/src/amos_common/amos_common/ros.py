@@ -1,0 +1,200 @@
+"""Small rclpy helpers every AMOS node uses: QoS, parameter declaration, main()."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+#: Per-tick data: reliable, so that lockstep never loses a tick, and a short queue.
+TICK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+#: Latched state (rho1): a subscriber that joins late still gets the current value.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+#: Seconds between two repeats of the same warning.
+WARN_THROTTLE_S = 2.0
+
+_TYPES = {
+    bool: ParameterType.PARAMETER_BOOL,
+    int: ParameterType.PARAMETER_INTEGER,
+    float: ParameterType.PARAMETER_DOUBLE,
+    str: ParameterType.PARAMETER_STRING,
+}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One declared parameter: its default, meaning, unit, range and mutability."""
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ""
+    minimum: float | None = None
+    maximum: float | None = None
+    read_only: bool = False
+    choices: tuple[str, ...] = ()
+
+    def descriptor(self) -> ParameterDescriptor:
+        kind = type(self.default)
+        text = self.description + (f" [{self.unit}]" if self.unit else "")
+        if self.choices:
+            text += f" (one of: {', '.join(self.choices)})"
+        descriptor = ParameterDescriptor(
+            name=self.name, type=_TYPES[kind], description=text, read_only=self.read_only
+        )
+        if kind is float and (self.minimum is not None or self.maximum is not None):
+            descriptor.floating_point_range = [
+                FloatingPointRange(
+                    from_value=-math.inf if self.minimum is None else float(self.minimum),
+                    to_value=math.inf if self.maximum is None else float(self.maximum),
+                    step=0.0,
+                )
+            ]
+        if kind is int and (self.minimum is not None or self.maximum is not None):
+            descriptor.integer_range = [
+                IntegerRange(
+                    from_value=-(2**31) if self.minimum is None else int(self.minimum),
+                    to_value=2**31 - 1 if self.maximum is None else int(self.maximum),
+                    step=1,
+                )
+            ]
+        return descriptor
+
+    def check(self, value: Any) -> str | None:
+        """Return why ``value`` is refused, or None when it is acceptable."""
+        kind = type(self.default)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+            return f"{self.name} must be a {kind.__name__}, got {value!r}"
+        if kind is float and not math.isfinite(value):
+            return f"{self.name} must be finite, got {value}"
+        if self.minimum is not None and value < self.minimum:
+            return f"{self.name} must be >= {self.minimum}, got {value}"
+        if self.maximum is not None and value > self.maximum:
+            return f"{self.name} must be <= {self.maximum}, got {value}"
+        if self.choices and value not in self.choices:
+            return f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}"
+        return None
+
+
+class ValidatedParameters:
+    """Declares a node's parameters from specs and refuses invalid values with a reason.
+
+    ``on_change(values)`` may refuse a combination by raising ValueError; it is called with
+    the full set of values the node would have after the change.
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        specs: Sequence[ParamSpec],
+        on_change: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
+        self._node = node
+        self._specs = {spec.name: spec for spec in specs}
+        self._on_change = on_change
+        self.values: dict[str, Any] = {}
+        for spec in specs:
+            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        for spec in specs:
+            value = node.get_parameter(spec.name).value
+            if type(spec.default) is float and isinstance(value, int):
+                value = float(value)
+            reason = spec.check(value)
+            if reason is not None:
+                raise ValueError(f"invalid start-up parameter: {reason}")
+            self.values[spec.name] = value
+        if on_change is not None:
+            on_change(dict(self.values))
+        node.add_on_set_parameters_callback(self._validate)
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
+        proposed = dict(self.values)
+        for parameter in parameters:
+            spec = self._specs.get(parameter.name)
+            if spec is None:
+                continue
+            if spec.read_only:
+                return self._refuse(f"{spec.name} is read-only after start")
+            value = parameter.value
+            if type(spec.default) is float and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            reason = spec.check(value)
+            if reason is not None:
+                return self._refuse(reason)
+            proposed[spec.name] = value
+        if self._on_change is not None:
+            try:
+                self._on_change(dict(proposed))
+            except ValueError as error:
+                return self._refuse(str(error))
+        self.values = proposed
+        return SetParametersResult(successful=True)
+
+    def _refuse(self, reason: str) -> SetParametersResult:
+        self._node.get_logger().warning(f"parameter change refused: {reason}")
+        return SetParametersResult(successful=False, reason=reason)
+
+
+def finite_or_none(value: float) -> float | None:
+    """The value as a float when it is a finite number, else None."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None
+
+
+def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Initialise rclpy, spin one node until Ctrl-C or SIGTERM, and shut down cleanly."""
+    rclpy.init(args=args)
+    node = None
+    exit_code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as error:
+        # Invalid start-up parameters: a clear message, no traceback.
+        logger = node.get_logger() if node is not None else rclpy.logging.get_logger("amos")
+        logger.fatal(str(error))
+        exit_code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return exit_code
+

@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "amos_preprocess"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="amos-ros maintainers",
+    maintainer_email="maintainers@amos-ros.org",
+    description="Neural preprocessing of AMOS: recurrent hysteresis neurons turning raw AW and IR7 into binary CS and US.",
+    license="Apache-2.0",
+    extras_require={"test": ["pytest"]},
+    entry_points={
+        "console_scripts": [
+            'preprocess_node = amos_preprocess.preprocess_node:main',
+        ],
+    },
+)

@@ -1,0 +1,56 @@
+# Sourced by the scripts in scripts/: paths, messages, the environment of the workspace.
+# shellcheck shell=bash
+
+AMOS_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+AMOS_VENV="$AMOS_ROOT/.venv"
+AMOS_WS="$AMOS_ROOT/amos_ws"
+AMOS_INSTALL="$AMOS_WS/install"
+
+amos_say() { printf '[amos] %s\n' "$*" >&2; }
+amos_die() { printf '[amos] error: %s\n' "$*" >&2; exit 1; }
+
+# True when a ROS 2 Jazzy installation is sourced in this shell and its rclpy imports.
+amos_system_ros() {
+  [ "${ROS_DISTRO:-}" = "jazzy" ] && [ -z "${AMOS_IGNORE_SYSTEM_ROS:-}" ] \
+    && python3 -c 'import rclpy' >/dev/null 2>&1
+}
+
+# Defaults that keep a run on this machine: localhost discovery unless the user opted
+# into a network by setting ROS_AUTOMATIC_DISCOVERY_RANGE (e.g. SUBNET) themselves.
+amos_isolation_defaults() {
+  export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+  export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+  export PYTHONUNBUFFERED=1
+}
+
+# Activate the venv and the built workspace. Fails with a hint when set-up has not run.
+amos_activate() {
+  [ -x "$AMOS_VENV/bin/python" ] || amos_die "no .venv: run ./scripts/setup.sh first"
+  [ -f "$AMOS_INSTALL/setup.bash" ] || amos_die "workspace not built: run ./scripts/setup.sh first"
+  # shellcheck disable=SC1091
+  set +u
+  source "$AMOS_VENV/bin/activate"
+  source "$AMOS_INSTALL/setup.bash"
+  set -u
+  case ":${AMENT_PREFIX_PATH:-}:" in
+    *":$AMOS_VENV:"*) ;;
+    *) export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$AMOS_VENV" ;;
+  esac
+  amos_isolation_defaults
+}
+
+# Claim a ROS_DOMAIN_ID no other amos-ros run on this machine holds, for as long as this
+# shell lives (an flock on a file per id, released when the shell exits).
+amos_claim_domain() {
+  local id lock
+  for id in $(seq 101 232); do
+    lock="/tmp/amos-ros-domain-$id.lock"
+    exec {AMOS_DOMAIN_FD}>"$lock" || continue
+    if flock -n "$AMOS_DOMAIN_FD"; then
+      export ROS_DOMAIN_ID="$id"
+      return 0
+    fi
+    exec {AMOS_DOMAIN_FD}>&-
+  done
+  amos_die "no free ROS_DOMAIN_ID in 101..232"
+}

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# ros2run.sh PKG EXE [ARGS...]: `ros2 run` where the ros2 CLI exists, otherwise exactly what
+# ros2 run executes: <prefix of PKG in the ament index>/lib/PKG/EXE with the arguments.
+set -euo pipefail
+source "$(dirname "$0")/lib/common.sh"
+[ $# -ge 2 ] || amos_die "usage: $0 PKG EXE [ARGS...]"
+amos_activate
+pkg=$1 exe=$2
+shift 2
+if command -v ros2 >/dev/null 2>&1; then
+  exec ros2 run "$pkg" "$exe" "$@"
+fi
+IFS=: read -r -a prefixes <<< "${AMENT_PREFIX_PATH:-}"
+for prefix in "${prefixes[@]}"; do
+  if [ -f "$prefix/share/ament_index/resource_index/packages/$pkg" ]; then
+    [ -x "$prefix/lib/$pkg/$exe" ] || amos_die "no executable '$exe' in package '$pkg' ($prefix/lib/$pkg)"
+    exec "$prefix/lib/$pkg/$exe" "$@"
+  fi
+done
+amos_die "package '$pkg' not found in the ament index (AMENT_PREFIX_PATH); run ./scripts/setup.sh"
