@@ -58,6 +58,8 @@ class ParamSpec:
     maximum: float | None = None
     read_only: bool = False
     choices: tuple[str, ...] = ()
+    #: A float parameter whose NaN means "not set" (e.g. an input override that is off).
+    nan_means_unset: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
         kind = type(self.default)
@@ -92,6 +94,8 @@ class ParamSpec:
             value = float(value)
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
             return f"{self.name} must be a {kind.__name__}, got {value!r}"
+        if kind is float and math.isnan(value) and self.nan_means_unset:
+            return None
         if kind is float and not math.isfinite(value):
             return f"{self.name} must be finite, got {value}"
         if self.minimum is not None and value < self.minimum:

@@ -1,0 +1,114 @@
+"""Helpers for tests that spin AMOS nodes in one process (no launch, no sleeping and hoping)."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from amos_common.ros import TICK_QOS
+
+_counter = itertools.count()
+
+
+def unique_namespace(prefix: str = "amos_test") -> str:
+    """A namespace no other test (or test run) uses: nodes in it see only each other's topics."""
+    return f"/{prefix}_{os.getpid()}_{next(_counter)}_{uuid.uuid4().hex[:6]}"
+
+
+class Graph:
+    """Nodes of one test spun together by one executor in a private rclpy context."""
+
+    def __init__(self, namespace: str | None = None) -> None:
+        self.namespace = namespace or unique_namespace()
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes: list[Node] = []
+
+    def add(self, node_class: Callable[..., Node], **parameters: Any) -> Any:
+        """Create ``node_class`` in this graph's namespace with the given parameter overrides."""
+        overrides = [rclpy.parameter.Parameter(k, value=v) for k, v in parameters.items()]
+        node = node_class(
+            context=self.context, namespace=self.namespace, parameter_overrides=overrides
+        )
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def probe(self) -> Probe:
+        probe = Probe(self)
+        self.executor.add_node(probe)
+        self.nodes.append(probe)
+        return probe
+
+    def spin_until(self, predicate: Callable[[], bool], timeout_s: float = 10.0) -> None:
+        """Spin until ``predicate()`` holds; fail the test with AssertionError after the timeout."""
+        deadline = time.monotonic() + timeout_s
+        while not predicate():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"condition not met within {timeout_s} s")
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self) -> None:
+        for node in reversed(self.nodes):
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
+
+
+class Probe(Node):
+    """A test's hands: publishes and records topics of the graph's namespace."""
+
+    def __init__(self, graph: Graph) -> None:
+        super().__init__(
+            f"probe_{uuid.uuid4().hex[:6]}",
+            namespace=graph.namespace,
+            context=graph.context,
+            start_parameter_services=False,
+        )
+        self.graph = graph
+        self.received: dict[str, list[Any]] = {}
+        self._publishers: dict[str, Any] = {}
+
+    def record(self, topic: str, message_type: type, qos: QoSProfile = TICK_QOS) -> list[Any]:
+        messages: list[Any] = []
+        self.received[topic] = messages
+        self.create_subscription(message_type, topic, messages.append, qos)
+        return messages
+
+    def publisher(self, topic: str, message_type: type, qos: QoSProfile = TICK_QOS) -> Any:
+        if topic not in self._publishers:
+            self._publishers[topic] = self.create_publisher(message_type, topic, qos)
+        return self._publishers[topic]
+
+    def wait_for_subscribers(self, topic: str, count: int = 1, timeout_s: float = 10.0) -> None:
+        publisher = self._publishers[topic]
+        self.graph.spin_until(lambda: publisher.get_subscription_count() >= count, timeout_s)
+
+    def wait_for_publishers(self, topic: str, count: int = 1, timeout_s: float = 10.0) -> None:
+        self.graph.spin_until(lambda: self.count_publishers(topic) >= count, timeout_s)
+
+
+@contextmanager
+def graph(namespace: str | None = None) -> Iterator[Graph]:
+    """A Graph for the duration of a ``with`` block."""
+    instance = Graph(namespace)
+    try:
+        yield instance
+    finally:
+        instance.close()

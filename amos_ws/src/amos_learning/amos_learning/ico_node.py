@@ -1,0 +1,133 @@
+"""ico_node: CS and US in, the plastic weight rho1 and the learner output v out, once per tick.
+
+rho1 is stored in ``weight_file`` whenever it changes (atomically) and restored at start, so a
+crash or restart never loses what was learned.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from amos_common.names import DEFAULT_NAMESPACE, NodeNames, Topics
+from amos_common.ros import LATCHED_QOS, TICK_QOS, ParamSpec, ValidatedParameters, run_node
+from amos_common.ticks import TickJoiner
+from amos_common.validation import checked_value
+from rclpy.node import Node
+from std_msgs.msg import Float32
+from std_srvs.srv import Trigger
+
+from amos_learning.ico import IcoLearner
+from amos_learning.weight_store import WeightStore
+
+PARAMETERS = (
+    ParamSpec("mu", 0.35, "learning rate of rho1", minimum=0.0),
+    ParamSpec("rho0", 1.0, "fixed weight of the reflex input u0 (US)"),
+    ParamSpec("rho1_initial", 0.0, "rho1 at first start and after ~/reset", minimum=0.0),
+    ParamSpec("learning_enabled", True, "whether rho1 may change"),
+    ParamSpec(
+        "weight_file",
+        "",
+        "file where rho1 is stored and restored; empty = not stored",
+        read_only=True,
+    ),
+)
+
+
+class IcoNode(Node):
+    """The learner neuron v = rho0*u0 + rho1*u1 with u0 = US, u1 = CS."""
+
+    def __init__(self, **node_options: Any) -> None:
+        node_options.setdefault("namespace", DEFAULT_NAMESPACE)
+        super().__init__(NodeNames.ICO, **node_options)
+        self._learner = IcoLearner()
+        self.params = ValidatedParameters(self, PARAMETERS, self._configure)
+        self._store = WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
+        self._unsaved = False
+        self._learner.reset(self._initial_rho1())
+        self._held = {"cs": 0.0, "us": 0.0}
+        self._joiner = TickJoiner(("cs", "us"))
+        self._rho1_pub = self.create_publisher(Float32, Topics.RHO1, LATCHED_QOS)
+        self._v_pub = self.create_publisher(Float32, Topics.V, TICK_QOS)
+        self.create_subscription(Float32, Topics.CS, lambda m: self._on_input("cs", m), TICK_QOS)
+        self.create_subscription(Float32, Topics.US, lambda m: self._on_input("us", m), TICK_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self._rho1_pub.publish(Float32(data=self._learner.rho1))
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        self._learner.mu = values["mu"]
+        self._learner.rho0 = values["rho0"]
+        self._learner.learning_enabled = values["learning_enabled"]
+
+    def _initial_rho1(self) -> float:
+        initial = self.params["rho1_initial"]
+        if self._store is None:
+            self.get_logger().info(f"rho1 = {initial} (weight_file empty: not stored)")
+            return initial
+        result = self._store.load()
+        if result.problem is not None:
+            self.get_logger().error(
+                f"weight file {self._store.path} unusable: {result.problem}; "
+                f"moved aside to {result.moved_to}; starting from rho1_initial = {initial}"
+            )
+        if result.rho1 is None:
+            self.get_logger().info(f"rho1 = {initial} (nothing stored in {self._store.path} yet)")
+            return initial
+        self.get_logger().info(f"rho1 = {result.rho1} restored from {self._store.path}")
+        return result.rho1
+
+    def _on_input(self, name: str, message: Float32) -> None:
+        try:
+            self._held[name] = checked_value(message.data, 0.0, 1.0)
+        except ValueError as error:
+            self.get_logger().warning(
+                f"{name} refused ({error}); holding {self._held[name]:g}",
+                throttle_duration_sec=2.0,
+            )
+        tick = self._joiner.offer(name, self._held[name])
+        if tick is None:
+            return
+        before = self._learner.rho1
+        v = self._learner.step(u0=tick["us"], u1=tick["cs"])
+        if self._learner.rho1 != before:
+            self.get_logger().info(f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}")
+            self._unsaved = True
+        self._save_if_needed()
+        self._rho1_pub.publish(Float32(data=self._learner.rho1))
+        self._v_pub.publish(Float32(data=v))
+
+    def _save_if_needed(self) -> None:
+        if self._store is None or not self._unsaved:
+            return
+        try:
+            self._store.save(self._learner.rho1)
+            self._unsaved = False
+        except OSError as error:
+            # Keep the learned value in memory and try again next tick.
+            self.get_logger().error(
+                f"could not store rho1 = {self._learner.rho1} in {self._store.path}: {error}",
+                throttle_duration_sec=5.0,
+            )
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        before = self._learner.rho1
+        self._learner.reset(self.params["rho1_initial"])
+        self._unsaved = True
+        self._save_if_needed()
+        self._rho1_pub.publish(Float32(data=self._learner.rho1))
+        response.success = not self._unsaved
+        response.message = f"rho1 reset from {before:g} to {self._learner.rho1:g}"
+        if self._unsaved:
+            response.message += f" but not stored in {self._store.path} (see the error log)"
+        self.get_logger().info(response.message)
+        return response
+
+    def close(self) -> None:
+        self._save_if_needed()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(IcoNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

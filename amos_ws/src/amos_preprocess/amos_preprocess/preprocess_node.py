@@ -1,0 +1,105 @@
+"""preprocess_node: raw AW and IR7 readings in, binary CS and US out, once per tick."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+from typing import Any
+
+from amos_common.names import DEFAULT_NAMESPACE, NodeNames, Topics
+from amos_common.ros import TICK_QOS, ParamSpec, ValidatedParameters, run_node
+from amos_common.ticks import TickJoiner
+from amos_common.validation import checked_value
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from amos_preprocess.hysteresis import DEFAULT_WEIGHTS, HysteresisNetwork, HysteresisWeights
+
+#: Raw readings may exceed their range by this fraction of the span (noise) and are clipped;
+#: farther out they are refused and the previous reading is held.
+RAW_TOLERANCE = 0.1
+
+SENSORS = ("aw", "ir7")
+
+
+def parameter_specs() -> list[ParamSpec]:
+    specs = []
+    for sensor in SENSORS:
+        specs.append(ParamSpec(f"{sensor}.raw_min", 0.0, f"raw {sensor.upper()} mapped onto 0"))
+        specs.append(ParamSpec(f"{sensor}.raw_max", 1.0, f"raw {sensor.upper()} mapped onto 1"))
+    for field in fields(HysteresisWeights):
+        specs.append(
+            ParamSpec(
+                f"weights.{field.name}",
+                float(getattr(DEFAULT_WEIGHTS, field.name)),
+                f"hysteresis network weight {field.name} (both sensors)",
+            )
+        )
+    return specs
+
+
+class PreprocessNode(Node):
+    """Two hysteresis networks: AW -> CS (conditioned stimulus), IR7 -> US (unconditioned)."""
+
+    def __init__(self, **node_options: Any) -> None:
+        node_options.setdefault("namespace", DEFAULT_NAMESPACE)
+        super().__init__(NodeNames.PREPROCESS, **node_options)
+        self._networks: dict[str, HysteresisNetwork] = {}
+        self._ranges: dict[str, tuple[float, float]] = {}
+        self._weights: HysteresisWeights | None = None
+        self._held = {sensor: 0.0 for sensor in SENSORS}
+        self._joiner = TickJoiner(SENSORS)
+        self.params = ValidatedParameters(self, parameter_specs(), self._configure)
+        self._cs_pub = self.create_publisher(Float32, Topics.CS, TICK_QOS)
+        self._us_pub = self.create_publisher(Float32, Topics.US, TICK_QOS)
+        self.create_subscription(Float32, Topics.AW, lambda m: self._on_raw("aw", m), TICK_QOS)
+        self.create_subscription(Float32, Topics.IR7, lambda m: self._on_raw("ir7", m), TICK_QOS)
+        self.get_logger().info(
+            f"preprocessing {Topics.AW} -> {Topics.CS} and {Topics.IR7} -> {Topics.US}"
+        )
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        """Build both networks from the parameters; a change restarts them from rest."""
+        weights = replace(
+            DEFAULT_WEIGHTS,
+            **{f.name: values[f"weights.{f.name}"] for f in fields(HysteresisWeights)},
+        )
+        weights.validate()
+        ranges = {}
+        for sensor in SENSORS:
+            low, high = values[f"{sensor}.raw_min"], values[f"{sensor}.raw_max"]
+            if high <= low:
+                raise ValueError(f"{sensor}.raw_max ({high}) must be above {sensor}.raw_min ({low})")
+            ranges[sensor] = (low, high)
+        if ranges == self._ranges and weights == self._weights:
+            return
+        self._networks = {
+            sensor: HysteresisNetwork(weights, raw_min=low, raw_max=high)
+            for sensor, (low, high) in ranges.items()
+        }
+        self._ranges, self._weights = ranges, weights
+
+    def _on_raw(self, sensor: str, message: Float32) -> None:
+        low, high = self._ranges[sensor]
+        try:
+            raw = checked_value(message.data, low, high, RAW_TOLERANCE * (high - low))
+            self._held[sensor] = raw
+        except ValueError as error:
+            self.get_logger().warning(
+                f"{sensor} reading refused ({error}); holding {self._held[sensor]:g}",
+                throttle_duration_sec=2.0,
+            )
+        tick = self._joiner.offer(sensor, self._held[sensor])
+        if tick is None:
+            return
+        cs = self._networks["aw"].step(tick["aw"])
+        us = self._networks["ir7"].step(tick["ir7"])
+        self._cs_pub.publish(Float32(data=cs))
+        self._us_pub.publish(Float32(data=us))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PreprocessNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

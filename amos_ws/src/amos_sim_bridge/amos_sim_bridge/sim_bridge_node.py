@@ -1,0 +1,302 @@
+"""sim_bridge_node: the simulated AMOS. Owns the tick; publishes the sensors, takes joint commands.
+
+Modes (read-only after start):
+- ``realtime``: a wall-clock timer ticks at ``rate_hz``; the newest command is applied each tick.
+- ``lockstep``: as fast as the graph answers. The sensors of tick k are published, then the
+  simulation waits for the joint command that answers them (the first command received after
+  publishing) before stepping to tick k+1; after ``lockstep_timeout_s`` it steps anyway with the
+  held command and logs it. Results therefore do not depend on the machine's speed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import fields, replace
+from typing import Any
+
+import numpy as np
+from amos_common.names import (
+    DEFAULT_NAMESPACE,
+    JOINT_NAMES,
+    SENSOR_LABELS,
+    TICK_RATE_HZ,
+    NodeNames,
+    Topics,
+)
+from amos_common.ros import TICK_QOS, ParamSpec, ValidatedParameters, run_node
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
+
+from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
+
+MODES = ("realtime", "lockstep")
+SCENARIO_FIELDS = ("attack", "phase", "sound_on", "tone_hz", "finished")
+PHASES = ("waiting", "approach", "retreat", "pause", "finished")
+#: How often the lockstep watchdog and the start-up check run (wall clock).
+WATCHDOG_PERIOD_S = 0.02
+
+
+def _scenario_specs() -> list[ParamSpec]:
+    defaults = ScenarioConfig()
+    specs = [ParamSpec("scenario.enabled", True, "run the predator scenario", read_only=True)]
+    for field in fields(ScenarioConfig):
+        value = getattr(defaults, field.name)
+        if isinstance(value, tuple):
+            continue
+        specs.append(
+            ParamSpec(f"scenario.{field.name}", value, f"predator scenario: {field.name}", read_only=True)
+        )
+    specs.append(
+        ParamSpec(
+            "scenario.tone_hz",
+            float(defaults.tones_hz[0]),
+            "tone of every attack (use the YAML list scenario.tones_hz in code for per-attack tones)",
+            unit="Hz",
+            minimum=1.0,
+            read_only=True,
+        )
+    )
+    return specs
+
+
+PARAMETERS = [
+    ParamSpec("mode", "realtime", "how the tick is driven", choices=MODES, read_only=True),
+    ParamSpec("rate_hz", TICK_RATE_HZ, "control tick rate", unit="Hz", minimum=0.5, maximum=200.0, read_only=True),
+    ParamSpec("physics_hz", 240.0, "physics step rate", unit="Hz", minimum=60.0, maximum=2000.0, read_only=True),
+    ParamSpec("gui", False, "open the PyBullet GUI (needs a display)", read_only=True),
+    ParamSpec("seed", 0, "seed of the sensor noise and the scenario", minimum=0, read_only=True),
+    ParamSpec("lockstep_timeout_s", 2.0, "lockstep: wall time to wait for a command", unit="s", minimum=0.01),
+    ParamSpec(
+        "command_timeout_s",
+        0.5,
+        "without a command for this long (sim time) the robot holds the standing posture",
+        unit="s",
+        minimum=0.05,
+    ),
+    ParamSpec(
+        "stop_when_finished", True, "stop ticking once the predator scenario has finished"
+    ),
+    *_scenario_specs(),
+]
+
+
+class SimBridgeNode(Node):
+    def __init__(self, **node_options: Any) -> None:
+        node_options.setdefault("namespace", DEFAULT_NAMESPACE)
+        super().__init__(NodeNames.SIM_BRIDGE, **node_options)
+        self.params = ValidatedParameters(self, PARAMETERS)
+        scenario = self._scenario_config()
+        config = SimConfig(rate_hz=self.params["rate_hz"], physics_hz=self.params["physics_hz"])
+        self.sim = AmosSimulation(config, scenario, seed=self.params["seed"], gui=self.params["gui"])
+        self._period = 1.0 / self.params["rate_hz"]
+        self._joint_index = {name: i for i, name in enumerate(JOINT_NAMES)}
+        self._command = self.sim.standing_posture()
+        self._last_command_time = -math.inf
+        self._holding_safe = False
+        self._awaiting = False
+        self._deadline = 0.0
+        self._started = False
+        self._stopped = False
+
+        self._aw_pub = self.create_publisher(Float32, Topics.AW, TICK_QOS)
+        self._ir7_pub = self.create_publisher(Float32, Topics.IR7, TICK_QOS)
+        self._raw_pub = self.create_publisher(Float32MultiArray, Topics.SENSORS_RAW, TICK_QOS)
+        self._joint_pub = self.create_publisher(JointState, Topics.JOINT_STATES, TICK_QOS)
+        self._odom_pub = self.create_publisher(Odometry, Topics.ODOM, TICK_QOS)
+        self._distance_pub = self.create_publisher(Float32, Topics.PREDATOR_DISTANCE, TICK_QOS)
+        self._scenario_pub = self.create_publisher(Float32MultiArray, Topics.SCENARIO, TICK_QOS)
+        self._clock_pub = self.create_publisher(Clock, Topics.CLOCK, TICK_QOS)
+        self.create_subscription(JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS)
+
+        if self.params["mode"] == "realtime":
+            self.create_timer(self._period, self._tick)
+            self._started = True
+        else:
+            self._start_wall = time.monotonic()
+            self.create_timer(WATCHDOG_PERIOD_S, self._lockstep_watchdog)
+        self.get_logger().info(
+            f"AMOS simulation: mode {self.params['mode']}, {self.params['rate_hz']} Hz, "
+            f"{self.sim.substeps} physics substeps per tick, "
+            f"predator {'on' if scenario is not None else 'off'}"
+        )
+
+    def _scenario_config(self) -> ScenarioConfig | None:
+        if not self.params["scenario.enabled"]:
+            return None
+        values: dict[str, Any] = {}
+        for field in fields(ScenarioConfig):
+            if f"scenario.{field.name}" in self.params.values:
+                values[field.name] = self.params[f"scenario.{field.name}"]
+        values["tones_hz"] = (self.params["scenario.tone_hz"],)
+        config = replace(ScenarioConfig(), **values)
+        config.validate()
+        return config
+
+    # --- commands -------------------------------------------------------------------------
+    def _on_command(self, message: JointState) -> None:
+        target = self._validated_command(message)
+        if target is not None:
+            self._command = target
+            self._last_command_time = self.sim.time
+            if self._holding_safe:
+                self.get_logger().info("joint commands are back: walking again")
+                self._holding_safe = False
+        if self._awaiting:
+            self._awaiting = False
+            self._tick()
+
+    def _validated_command(self, message: JointState) -> np.ndarray | None:
+        if len(message.name) != len(message.position):
+            return self._refuse(
+                f"{len(message.name)} names but {len(message.position)} positions"
+            )
+        unknown = [n for n in message.name if n not in self._joint_index]
+        if unknown:
+            return self._refuse(f"unknown joint names {unknown[:5]}")
+        target = self._command.copy()
+        positions = np.asarray(message.position, dtype=float)
+        if not np.all(np.isfinite(positions)):
+            return self._refuse("non-finite positions")
+        for name, position in zip(message.name, positions):
+            target[self._joint_index[name]] = position
+        return target
+
+    def _refuse(self, reason: str) -> None:
+        self.get_logger().warning(
+            f"joint command refused ({reason}); holding the previous one", throttle_duration_sec=2.0
+        )
+        return None
+
+    # --- ticking --------------------------------------------------------------------------
+    def _lockstep_watchdog(self) -> None:
+        if self._stopped:
+            return
+        now = time.monotonic()
+        if not self._started:
+            ready = (
+                self.count_subscribers(Topics.AW) > 0
+                and self.count_subscribers(Topics.IR7) > 0
+                and self.count_publishers(Topics.JOINT_COMMANDS) > 0
+            )
+            if ready or now - self._start_wall > self.params["lockstep_timeout_s"] * 5:
+                self._started = True
+                self.get_logger().info(
+                    "lockstep: starting" + ("" if ready else " without a full graph (timeout)")
+                )
+                self._publish_tick()
+            return
+        if self._awaiting and now > self._deadline:
+            self.get_logger().warning(
+                f"lockstep: no joint command within {self.params['lockstep_timeout_s']} s at "
+                f"t = {self.sim.time:.3f} s; stepping with the held command",
+                throttle_duration_sec=2.0,
+            )
+            self._awaiting = False
+            self._tick()
+
+    def _tick(self) -> None:
+        if self._stopped:
+            return
+        silent_for = self.sim.time - self._last_command_time
+        if silent_for > self.params["command_timeout_s"]:
+            if not self._holding_safe:
+                self.get_logger().warning(
+                    f"no joint command for {self.params['command_timeout_s']} s: "
+                    "holding the standing posture"
+                )
+                self._holding_safe = True
+            self._command = self.sim.standing_posture()
+        self.sim.apply_command(self._command)
+        self.sim.step()
+        self._publish_tick()
+
+    def _publish_tick(self) -> None:
+        status = self.sim.scenario_status()
+        self._publish_state(status)
+        if status.finished and self.params["stop_when_finished"]:
+            self._stopped = True
+            self.get_logger().info(f"scenario finished at t = {self.sim.time:.2f} s; stopping")
+            return
+        if self.params["mode"] == "lockstep":
+            self._awaiting = True
+            self._deadline = time.monotonic() + self.params["lockstep_timeout_s"]
+
+    def _publish_state(self, status: Any) -> None:
+        stamp = _stamp(self.sim.time)
+        self._clock_pub.publish(Clock(clock=stamp))
+        reading = self.sim.sensors()
+        raw = Float32MultiArray()
+        raw.layout.dim = [
+            MultiArrayDimension(label="sensors:" + " ".join(SENSOR_LABELS), size=20, stride=20)
+        ]
+        raw.data = [float(x) for x in reading.values]
+        self._raw_pub.publish(raw)
+
+        position, velocity, effort = self.sim.joint_states()
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = list(JOINT_NAMES)
+        joints.position, joints.velocity, joints.effort = (
+            [float(x) for x in position],
+            [float(x) for x in velocity],
+            [float(x) for x in effort],
+        )
+        self._joint_pub.publish(joints)
+
+        xyz, quat = self.sim.body_pose()
+        linear, angular = self.sim.body_twist()
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = "world"
+        odom.child_frame_id = "base_link"
+        pose = odom.pose.pose
+        pose.position.x, pose.position.y, pose.position.z = (float(v) for v in xyz)
+        o = pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in quat)
+        twist = odom.twist.twist
+        twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
+        twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
+        self._odom_pub.publish(odom)
+
+        distance = self.sim.predator_distance()
+        self._distance_pub.publish(Float32(data=float(distance)))
+        scenario = Float32MultiArray()
+        scenario.layout.dim = [
+            MultiArrayDimension(
+                label="scenario:" + " ".join(SCENARIO_FIELDS) + " phases:" + ",".join(PHASES),
+                size=len(SCENARIO_FIELDS),
+                stride=len(SCENARIO_FIELDS),
+            )
+        ]
+        scenario.data = [
+            float(status.attack),
+            float(PHASES.index(status.phase)),
+            float(status.sound_on),
+            float(status.tone_hz),
+            float(status.finished),
+        ]
+        self._scenario_pub.publish(scenario)
+        # The controller's inputs come last so that every other topic of the tick is out first.
+        self._aw_pub.publish(Float32(data=float(reading.aw)))
+        self._ir7_pub.publish(Float32(data=float(reading.ir7)))
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+def _stamp(seconds: float) -> Time:
+    whole = int(seconds)
+    return Time(sec=whole, nanosec=int(round((seconds - whole) * 1e9)) % 1_000_000_000)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SimBridgeNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

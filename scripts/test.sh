@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# test.sh [PYTEST ARGS...]: the test command. Sets up when needed, lints, then runs pytest over
+# tests/ and every package's test/ in an isolated ROS environment: a ROS_DOMAIN_ID no other
+# amos-ros run on this machine holds, localhost-only discovery, logs in a temporary folder.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/lib/common.sh"
+cd "$AMOS_ROOT"
+
+"$here/setup.sh"
+amos_activate
+amos_claim_domain
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+unset ROS_STATIC_PEERS
+scratch="$(mktemp -d /tmp/amos-test.XXXXXX)"
+trap 'rm -rf "$scratch"' EXIT
+export ROS_LOG_DIR="$scratch/ros_log"
+export AMOS_TEST_SCRATCH="$scratch"
+export MPLBACKEND=Agg
+
+amos_say "test: ruff check and format check"
+ruff check . || amos_die "ruff check found problems (fix them or run: ruff check --fix .)"
+ruff format --check . || amos_die "ruff format found unformatted files (run: ruff format .)"
+
+amos_say "test: pytest (ROS_DOMAIN_ID=$ROS_DOMAIN_ID, ROS_LOG_DIR=$ROS_LOG_DIR)"
+python -m pytest tests amos_ws/src/*/test "$@"
