@@ -75,7 +75,7 @@ def to_csv(message: Any) -> str:
             for item in value.tolist() if hasattr(value, "tolist") else value:
                 flatten(item)
         else:
-            cells.append(_scalar(value))
+            cells.append(value if isinstance(value, str) else _scalar(value))
 
     flatten(message)
     return ",".join(cells)

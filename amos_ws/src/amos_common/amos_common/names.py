@@ -78,3 +78,8 @@ SENSOR_LABELS: tuple[str, ...] = (
     "I",
     "AW",
 )
+
+#: Fields of ``sim/scenario`` (std_msgs/Float32MultiArray), in order.
+SCENARIO_FIELDS = ("attack", "phase", "sound_on", "tone_hz", "finished")
+#: Phase codes of the predator scenario: ``sim/scenario`` carries the index into this tuple.
+SCENARIO_PHASES = ("waiting", "approach", "retreat", "pause", "finished")

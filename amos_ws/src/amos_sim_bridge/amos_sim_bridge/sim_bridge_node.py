@@ -19,6 +19,8 @@ import numpy as np
 from amos_common.names import (
     DEFAULT_NAMESPACE,
     JOINT_NAMES,
+    SCENARIO_FIELDS,
+    SCENARIO_PHASES,
     SENSOR_LABELS,
     TICK_RATE_HZ,
     NodeNames,
@@ -35,8 +37,6 @@ from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 
 MODES = ("realtime", "lockstep")
-SCENARIO_FIELDS = ("attack", "phase", "sound_on", "tone_hz", "finished")
-PHASES = ("waiting", "approach", "retreat", "pause", "finished")
 #: How often the lockstep watchdog and the start-up check run (wall clock).
 WATCHDOG_PERIOD_S = 0.02
 
@@ -80,6 +80,12 @@ PARAMETERS = [
     ),
     ParamSpec(
         "stop_when_finished", True, "stop ticking once the predator scenario has finished"
+    ),
+    ParamSpec(
+        "lockstep_wait_for_controller",
+        True,
+        "lockstep: before the first tick, wait until the controller chain is in the graph",
+        read_only=True,
     ),
     *_scenario_specs(),
 ]
@@ -178,11 +184,7 @@ class SimBridgeNode(Node):
             return
         now = time.monotonic()
         if not self._started:
-            ready = (
-                self.count_subscribers(Topics.AW) > 0
-                and self.count_subscribers(Topics.IR7) > 0
-                and self.count_publishers(Topics.JOINT_COMMANDS) > 0
-            )
+            ready = self._graph_ready()
             if ready or now - self._start_wall > self.params["lockstep_timeout_s"] * 5:
                 self._started = True
                 self.get_logger().info(
@@ -198,6 +200,19 @@ class SimBridgeNode(Node):
             )
             self._awaiting = False
             self._tick()
+
+    def _graph_ready(self) -> bool:
+        """Lockstep start: every hop of the controller chain has a publisher and a subscriber."""
+        if self.count_publishers(Topics.JOINT_COMMANDS) == 0:
+            return False
+        if not self.params["lockstep_wait_for_controller"]:
+            return True
+        chain = (Topics.CS, Topics.US, Topics.V)
+        return (
+            self.count_subscribers(Topics.AW) > 0
+            and self.count_subscribers(Topics.IR7) > 0
+            and all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0 for t in chain)
+        )
 
     def _tick(self) -> None:
         if self._stopped:
@@ -268,14 +283,14 @@ class SimBridgeNode(Node):
         scenario = Float32MultiArray()
         scenario.layout.dim = [
             MultiArrayDimension(
-                label="scenario:" + " ".join(SCENARIO_FIELDS) + " phases:" + ",".join(PHASES),
+                label="scenario:" + " ".join(SCENARIO_FIELDS) + " phases:" + ",".join(SCENARIO_PHASES),
                 size=len(SCENARIO_FIELDS),
                 stride=len(SCENARIO_FIELDS),
             )
         ]
         scenario.data = [
             float(status.attack),
-            float(PHASES.index(status.phase)),
+            float(SCENARIO_PHASES.index(status.phase)),
             float(status.sound_on),
             float(status.tone_hz),
             float(status.finished),

@@ -1,0 +1,347 @@
+"""Input neurons, motor neurons and the whole locomotion network, one tick at a time.
+
+Signal flow per tick (model.md §3)::
+
+    v ─► I1..I5 (drive_inputs, or fixed overrides)
+    v ─► CPG (c0, c1) ─► PSN (p10, p11; I3 swaps) ─┬─► CTr, FTi premotor neurons
+                                                  └─► x = tanh(g_x·p11) ─► VRN_R(x, I4), VRN_L(x, I5)
+                                                                              └─► TC premotor neurons
+
+Motor neurons (the paper's Fig. 1(c) weights are not in its text; this is our tripod design).
+For leg ``k`` with tripod sign ``s_k = +1`` for {R1, L2, R3} and ``−1`` for {L1, R2, L3}, and
+the VRN output ``o`` of its side, each joint has a tanh premotor neuron followed by a linear
+map onto the joint angle (rad; 0 = the standing posture)::
+
+    TC:   t = tanh(−w_T·s_k·o − 10·I1)               TC  = tc_offset_<front|middle|hind> + tc_amplitude·t
+    CTr:  c = tanh( w_C·s_k·p10 + θ_C + 10·I1)       CTr = ctr_offset + ctr_amplitude·(c + 1)/2
+    FTi:  f = tanh( w_F·s_k·p10 + θ_F − 10·I1)       FTi = fti_offset + fti_amplitude·(f + 1)/2
+    BJ  = backbone_offset,  TAIL = tail_offset        (held; not used for walking)
+
+* TC gets the VRN output through an inhibitory weight, so y = −1 (forward) makes every leg's TC
+  follow ``s_k·x``. ``w_T = 1`` keeps the premotor neuron out of saturation (|t| ≤ 0.60), so the
+  VRN's 0.47 vs 0.70 at |y| = 0.5 vs 1 reaches the joints.
+* CTr and FTi get the other PSN output; the negative bias saturates the neuron at −1 for the
+  whole stance half (the foot rests at the offset, flat) and lifts the leg during the other half.
+  The CPG's o1 leads o2 by a quarter period, so with I3 = 1 the leg is up while its TC swings
+  forward (CTr leads TC by ≈ 90°). ``fti_amplitude`` is signed: > 0 extends the tibia in swing.
+* The two tripods get opposite signs, hence anti-phase; both sides use the same convention
+  (positive TC = forward, CTr = up, FTi = extension).
+* I1 = 1 (self-protective reflex) drives every premotor neuron into saturation (±10 against
+  inputs of at most ≈ ±3): all legs lifted (the body drops onto its belly), swung back by
+  ``tc_amplitude``, tibiae at their standing angle; no oscillation reaches the joints.
+
+The commands are finally clipped to ``JOINT_LIMITS``; ``GaitParams.validate`` already refuses
+ranges that do not fit, so the clip is only a guard.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+import numpy as np
+from amos_common.names import (
+    BACKBONE_JOINT,
+    JOINT_NAMES,
+    LEG_INDICES,
+    LEG_JOINT_NAMES,
+    SIDES,
+    TAIL_JOINT,
+    TRIPOD_A,
+    TRIPOD_B,
+)
+
+from amos_cpg.cpg import DEFAULT_PROFILE, So2Cpg, check_finite, check_profile, local_drive
+from amos_cpg.psn import PhaseSwitchingNetwork
+from amos_cpg.vrn import vrn
+
+#: Weight of the reflex input I1 onto every premotor neuron (saturates them).
+REFLEX_WEIGHT = 10.0
+
+INPUT_NAMES: tuple[str, ...] = ("i1", "i2", "i3", "i4", "i5")
+
+_LEG_POSITION = {1: "front", 2: "middle", 3: "hind"}
+
+
+def _deg(degrees: float) -> float:
+    return math.radians(degrees)
+
+
+def _joint_limits() -> dict[str, tuple[float, float]]:
+    limits: dict[str, tuple[float, float]] = {}
+    for side in SIDES:
+        for leg in LEG_INDICES:
+            tc = _deg(60.0) if leg == 2 else _deg(70.0)
+            limits[f"T{side}{leg}"] = (-tc, tc)
+            limits[f"C{side}{leg}"] = (-_deg(75.0), _deg(75.0))
+            limits[f"F{side}{leg}"] = (-1.2, 1.2)
+    limits[BACKBONE_JOINT] = (-_deg(45.0), _deg(45.0))
+    limits[TAIL_JOINT] = (-_deg(45.0), _deg(45.0))
+    return {name: limits[name] for name in JOINT_NAMES}
+
+
+#: Position limits per joint, radians, around the standing posture (AMOS II-like):
+#: TC ±70° (middle legs ±60°), CTr ±75°, FTi ±1.2 rad, BJ ±45°, TAIL ±45°.
+JOINT_LIMITS: dict[str, tuple[float, float]] = _joint_limits()
+
+_LOWER = np.array([JOINT_LIMITS[name][0] for name in JOINT_NAMES])
+_UPPER = np.array([JOINT_LIMITS[name][1] for name in JOINT_NAMES])
+_INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
+
+
+def tripod_sign(leg: str) -> int:
+    """+1 for the legs of ``TRIPOD_A``, −1 for those of ``TRIPOD_B`` (e.g. ``"R1"``)."""
+    if leg in TRIPOD_A:
+        return 1
+    if leg in TRIPOD_B:
+        return -1
+    raise ValueError(f"unknown leg {leg!r}; expected one of {TRIPOD_A + TRIPOD_B}")
+
+
+def tc_command_index(joint: str = "TR1") -> int:
+    """Index of a TC joint (``TR1`` … ``TL3``) in ``JOINT_NAMES``."""
+    if not (len(joint) == 3 and joint[0] == "T" and joint in _INDEX):
+        tc_joints = [name for name in LEG_JOINT_NAMES if name[0] == "T"]
+        raise ValueError(f"unknown TC joint {joint!r}; expected one of {tc_joints}")
+    return _INDEX[joint]
+
+
+@dataclass(frozen=True)
+class LocomotionInputs:
+    """The input neurons: I1 reflex, I2, I3 phase switch, I4 right and I5 left VRN drive."""
+
+    i1: float
+    i2: float
+    i3: float
+    i4: float
+    i5: float
+
+    def __post_init__(self) -> None:
+        for name in INPUT_NAMES:
+            check_finite(name.upper(), getattr(self, name))
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: float(getattr(self, name)) for name in INPUT_NAMES}
+
+
+def drive_inputs(v: float, profile: str = DEFAULT_PROFILE) -> LocomotionInputs:
+    """The inputs I1..I5 the learner output ``v`` sets for the escape experiment.
+
+    paper:  I1 = 0, I2 = 1, I3 = 1, I4 = I5 = −1 + v   (forward only; zero TC swing at v = 1)
+    escape: I1 = 0, I2 = 1, I3 = 1, I4 = I5 = −(1 + v_loc)/2 with v_loc = clip(v, 0, 1)
+    """
+    check_profile(profile)
+    v = check_finite("v", v)
+    drive = -1.0 + v if profile == "paper" else -(1.0 + local_drive(v)) / 2.0
+    return LocomotionInputs(i1=0.0, i2=1.0, i3=1.0, i4=drive, i5=drive)
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """The joint-space mapping of the premotor activity and the motor neuron weights.
+
+    Angles in radians (0 = the URDF's standing posture); the ``*_weight``, ``*_bias`` and
+    ``vrn_x_gain`` fields are dimensionless synaptic weights. Only these defaults are tuned for
+    the simulated robot; the network around them is fixed.
+    """
+
+    #: TC angle per unit TC premotor activity; the full VRN output (0.70) gives
+    #: tanh(tc_weight·0.70) = 0.60 of it, ≈ 0.35 rad.
+    tc_amplitude: float = 0.58
+    tc_offset_front: float = 0.0
+    tc_offset_middle: float = 0.0
+    tc_offset_hind: float = 0.0
+    #: CTr lift in swing (premotor +1) above ``ctr_offset`` (premotor −1, stance).
+    ctr_amplitude: float = 0.35
+    ctr_offset: float = 0.0
+    #: FTi change in swing, signed: > 0 extends the tibia, < 0 flexes it.
+    fti_amplitude: float = 0.2
+    fti_offset: float = 0.0
+    backbone_offset: float = 0.0
+    tail_offset: float = 0.0
+    #: x = tanh(vrn_x_gain·p11), the VRN's rhythmic input (near ±1 at the peaks).
+    vrn_x_gain: float = 3.5
+    #: TC premotor weight from the VRN output (inhibitory: t = tanh(−tc_weight·s·o)).
+    tc_weight: float = 1.0
+    ctr_weight: float = 5.0
+    ctr_bias: float = -0.5
+    fti_weight: float = 5.0
+    fti_bias: float = -0.5
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` unless every field is finite and every range fits its limits."""
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"gait.{field.name} must be a number, got {value!r}")
+            check_finite(f"gait.{field.name}", value)
+        for name in ("tc_amplitude", "ctr_amplitude"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(
+                    f"gait.{name} must be >= 0 (the network sets the direction), "
+                    f"got {getattr(self, name)}"
+                )
+        for name in ("vrn_x_gain", "tc_weight", "ctr_weight", "fti_weight"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"gait.{name} must be > 0, got {getattr(self, name)}")
+        for leg, position in _LEG_POSITION.items():
+            offset = getattr(self, f"tc_offset_{position}")
+            self._check_range(f"TR{leg}", f"tc_offset_{position} ± tc_amplitude",
+                              offset - self.tc_amplitude, offset + self.tc_amplitude)
+        self._check_range("CR1", "ctr_offset .. ctr_offset + ctr_amplitude",
+                          self.ctr_offset, self.ctr_offset + self.ctr_amplitude)
+        self._check_range("FR1", "fti_offset .. fti_offset + fti_amplitude",
+                          self.fti_offset, self.fti_offset + self.fti_amplitude)
+        self._check_range(BACKBONE_JOINT, "backbone_offset", self.backbone_offset,
+                          self.backbone_offset)
+        self._check_range(TAIL_JOINT, "tail_offset", self.tail_offset, self.tail_offset)
+
+    @staticmethod
+    def _check_range(joint: str, what: str, low: float, high: float) -> None:
+        lower, upper = JOINT_LIMITS[joint]
+        if min(low, high) < lower or max(low, high) > upper:
+            raise ValueError(
+                f"gait {what} spans {min(low, high):.3f}..{max(low, high):.3f} rad, outside the "
+                f"limits of joint {joint} ({lower:.3f}..{upper:.3f} rad)"
+            )
+
+
+def _check_overrides(overrides: Mapping[str, float] | None) -> dict[str, float]:
+    if overrides is None:
+        return {}
+    checked: dict[str, float] = {}
+    for name, value in overrides.items():
+        if name not in INPUT_NAMES:
+            raise ValueError(f"unknown input override {name!r}; expected some of {INPUT_NAMES}")
+        number = check_finite(f"override {name}", value)
+        if not -1.0 <= number <= 1.0:
+            raise ValueError(f"override {name} must lie in [-1, 1], got {number}")
+        checked[name] = number
+    return checked
+
+
+class LocomotionController:
+    """CPG → PSN → VRNs → motor neurons; :meth:`step` once per tick returns 20 joint targets.
+
+    ``profile`` selects the CPG weights and the drive inputs (``escape`` or ``paper``);
+    ``gait`` the joint mapping; ``overrides`` fixes any of ``"i1"`` … ``"i5"`` instead of
+    ``drive_inputs(v, profile)``. All three can be changed between ticks; the network keeps
+    its state.
+    """
+
+    def __init__(
+        self,
+        profile: str = DEFAULT_PROFILE,
+        gait: GaitParams = GaitParams(),  # noqa: B008 - frozen, immutable default
+        overrides: Mapping[str, float] | None = None,
+    ) -> None:
+        self._cpg = So2Cpg(profile)
+        self._psn = PhaseSwitchingNetwork()
+        self.gait = gait
+        self.overrides = overrides
+        self._inputs = self._resolve_inputs(0.0)
+        self._vrn_outputs = (0.0, 0.0)
+        self._premotor = np.zeros(len(LEG_JOINT_NAMES))
+        self._legs = [
+            (side, leg, tripod_sign(f"{side}{leg}"), _LEG_POSITION[leg])
+            for side in SIDES
+            for leg in LEG_INDICES
+        ]
+
+    @property
+    def profile(self) -> str:
+        return self._cpg.profile
+
+    @profile.setter
+    def profile(self, profile: str) -> None:
+        self._cpg.profile = profile
+
+    @property
+    def gait(self) -> GaitParams:
+        return self._gait
+
+    @gait.setter
+    def gait(self, gait: GaitParams) -> None:
+        if not isinstance(gait, GaitParams):
+            raise ValueError(f"gait must be a GaitParams, got {type(gait).__name__}")
+        gait.validate()
+        self._gait = gait
+
+    @property
+    def overrides(self) -> dict[str, float]:
+        """Fixed input values by name (``"i1"`` … ``"i5"``), each in [−1, 1] (a copy)."""
+        return dict(self._overrides)
+
+    @overrides.setter
+    def overrides(self, overrides: Mapping[str, float] | None) -> None:
+        self._overrides = _check_overrides(overrides)
+
+    @property
+    def inputs(self) -> LocomotionInputs:
+        """The inputs I1..I5 used by the last step."""
+        return self._inputs
+
+    @property
+    def cpg_outputs(self) -> np.ndarray:
+        """CPG outputs (o1, o2) after the last step."""
+        return self._cpg.outputs
+
+    @property
+    def psn_outputs(self) -> tuple[float, float]:
+        """PSN outputs (p10, p11) after the last step."""
+        return self._psn.outputs
+
+    @property
+    def vrn_outputs(self) -> tuple[float, float]:
+        """VRN outputs (right, left) of the last step."""
+        return self._vrn_outputs
+
+    @property
+    def premotor(self) -> np.ndarray:
+        """Premotor activities (t, c, f) of the last step, in ``LEG_JOINT_NAMES`` order."""
+        return self._premotor.copy()
+
+    def reset(self) -> None:
+        """Restart the CPG from its initial state and clear the PSN."""
+        self._cpg.reset()
+        self._psn.reset()
+
+    def _resolve_inputs(self, v: float) -> LocomotionInputs:
+        values = drive_inputs(v, self.profile).as_dict()
+        values.update(self._overrides)
+        return LocomotionInputs(**values)
+
+    def step(self, v: float) -> np.ndarray:
+        """One tick at learner output ``v``: joint positions (rad) in ``JOINT_NAMES`` order.
+
+        Raises ``ValueError`` for a non-finite ``v``; the state is then left untouched.
+        """
+        v = check_finite("v", v)
+        inputs = self._resolve_inputs(v)
+        g = self._gait
+        c0, c1 = self._cpg.step(v)
+        p10, p11 = self._psn.step(c0, c1, inputs.i3)
+        x = math.tanh(g.vrn_x_gain * p11)
+        o_vrn = {"R": vrn(x, inputs.i4), "L": vrn(x, inputs.i5)}
+        reflex = REFLEX_WEIGHT * inputs.i1
+
+        positions = np.empty(len(JOINT_NAMES))
+        premotor = {}
+        for side, leg, s, position in self._legs:
+            t = math.tanh(-g.tc_weight * s * o_vrn[side] - reflex)
+            c = math.tanh(g.ctr_weight * s * p10 + g.ctr_bias + reflex)
+            f = math.tanh(g.fti_weight * s * p10 + g.fti_bias - reflex)
+            premotor[f"T{side}{leg}"], premotor[f"C{side}{leg}"] = t, c
+            premotor[f"F{side}{leg}"] = f
+            tc_offset = getattr(g, f"tc_offset_{position}")
+            positions[_INDEX[f"T{side}{leg}"]] = tc_offset + g.tc_amplitude * t
+            positions[_INDEX[f"C{side}{leg}"]] = g.ctr_offset + g.ctr_amplitude * (c + 1.0) / 2.0
+            positions[_INDEX[f"F{side}{leg}"]] = g.fti_offset + g.fti_amplitude * (f + 1.0) / 2.0
+        positions[_INDEX[BACKBONE_JOINT]] = g.backbone_offset
+        positions[_INDEX[TAIL_JOINT]] = g.tail_offset
+
+        self._inputs = inputs
+        self._vrn_outputs = (o_vrn["R"], o_vrn["L"])
+        self._premotor = np.array([premotor[name] for name in LEG_JOINT_NAMES])
+        return np.clip(positions, _LOWER, _UPPER)

@@ -1,0 +1,132 @@
+"""What the experiment shows, computed from the per-tick table (pure numpy).
+
+Definitions (also in the README):
+- An attack is the ticks whose scenario attack index is k and whose phase is approach or retreat.
+- Fast walking: the learner output v is at least ``FAST_V`` (0.5: half-way between normal walking,
+  v = 0, and full escape, v >= 1, in the escape profile's v_loc = clip(v, 0, 1)).
+- The predator is within IR7 range when the raw IR7 reading is above ``IR7_IN_RANGE``.
+- A US onset is a tick where US goes 0 -> 1.
+- ``cs_escape``: fast walking began in the attack before any US onset (or with none), with the CS on.
+- ``escape_lead_s``: (time the predator first came within IR7 range) - (time fast walking began);
+  when the predator never came within IR7 range, the end of the attack stands for that time, so
+  the figure is the escape's head start over the whole attack. Negative: the escape began only
+  after the predator was in range (a reflex escape). None when there was no fast walking.
+- Speeds: mean forward speed over ticks where v has stayed below ``NORMAL_V`` (normal) or at or
+  above 1 (fast) for ``STEADY_S`` seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from amos_common.names import SCENARIO_PHASES
+
+FAST_V = 0.5
+NORMAL_V = 0.05
+IR7_IN_RANGE = 0.02
+STEADY_S = 1.5
+_ATTACK_PHASES = (SCENARIO_PHASES.index("approach"), SCENARIO_PHASES.index("retreat"))
+
+
+def _onsets(signal: np.ndarray) -> np.ndarray:
+    """Indices i where signal goes from < 0.5 at i-1 to >= 0.5 at i."""
+    high = signal >= 0.5
+    return np.flatnonzero(high[1:] & ~high[:-1]) + 1
+
+
+def _steady_mask(v: np.ndarray, t: np.ndarray, condition: np.ndarray) -> np.ndarray:
+    mask = np.zeros_like(condition)
+    since = -math.inf
+    for i in range(len(v)):
+        if not condition[i]:
+            since = -math.inf
+            continue
+        if since == -math.inf:
+            since = t[i]
+        mask[i] = t[i] - since >= STEADY_S
+    return mask
+
+
+def _mean_or_none(values: np.ndarray) -> float | None:
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if values.size else None
+
+
+def attack_metrics(columns: Mapping[str, Sequence[float]]) -> list[dict[str, Any]]:
+    data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+    t = data["t"]
+    in_attack = np.isin(data["phase"], _ATTACK_PHASES)
+    results = []
+    for k in sorted({int(a) for a in data["attack"][in_attack] if a >= 1}):
+        idx = np.flatnonzero(in_attack & (data["attack"] == k))
+        first, last = idx[0], idx[-1]
+        window = slice(first, last + 1)
+        us = data["us"][window]
+        # An onset at the window's first tick counts only if the US was off just before it.
+        previous_us = data["us"][first - 1] if first > 0 else 0.0
+        us_onsets = _onsets(np.concatenate(([previous_us], us)))
+        fast = np.flatnonzero(data["v"][window] >= FAST_V)
+        in_range = np.flatnonzero(data["ir7_raw"][window] > IR7_IN_RANGE)
+        escape_start = t[first + fast[0]] if fast.size else None
+        cs_at_escape = bool(fast.size and data["cs"][first + fast[0]] >= 0.5)
+        first_us = t[first + us_onsets[0] - 1] if us_onsets.size else None
+        cs_escape = bool(
+            escape_start is not None
+            and cs_at_escape
+            and (first_us is None or escape_start < first_us)
+        )
+        reached = t[first + in_range[0]] if in_range.size else t[last]
+        distances = data["predator_distance"][window]
+        finite = distances[np.isfinite(distances)]
+        results.append(
+            {
+                "index": k,
+                "start_s": round(float(t[first]), 3),
+                "end_s": round(float(t[last]), 3),
+                "us_onsets": int(us_onsets.size),
+                "rho1_after": round(float(data["rho1"][last]), 6),
+                "min_distance_m": round(float(finite.min()), 4) if finite.size else None,
+                "cs_escape": cs_escape,
+                "escape_lead_s": None
+                if escape_start is None
+                else round(float(reached - escape_start), 3),
+            }
+        )
+    return results
+
+
+def summary(
+    columns: Mapping[str, Sequence[float]],
+    *,
+    profile: str,
+    mu: float,
+    seed: int,
+    wall_time_s: float,
+) -> dict[str, Any]:
+    """metrics.json: per-attack figures and the overall ones."""
+    data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+    attacks = attack_metrics(columns)
+    learned = [a["index"] for a in attacks if a["cs_escape"] and a["us_onsets"] == 0]
+    t, v, speed = data["t"], data["v"], data["forward_speed"]
+    normal = _steady_mask(v, t, v < NORMAL_V)
+    fast = _steady_mask(v, t, v >= 1.0)
+    sim_time = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    return {
+        "attacks": attacks,
+        "attacks_to_learn": learned[0] if learned else None,
+        "speed_normal_m_s": _round(_mean_or_none(speed[normal])),
+        "speed_fast_m_s": _round(_mean_or_none(speed[fast])),
+        "realtime_factor": round(sim_time / wall_time_s, 2) if wall_time_s > 0 else None,
+        "sim_time_s": round(sim_time, 2),
+        "wall_time_s": round(wall_time_s, 2),
+        "profile": profile,
+        "mu": mu,
+        "seed": seed,
+    }
+
+
+def _round(value: float | None, digits: int = 4) -> float | None:
+    return None if value is None else round(value, digits)

@@ -1,0 +1,152 @@
+"""recorder_node: records every topic of the graph to run.mcap and one row per tick to a table."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from amos_common.names import DEFAULT_NAMESPACE, JOINT_NAMES, NodeNames, Topics
+from amos_common.ros import LATCHED_QOS, TICK_QOS, ParamSpec, ValidatedParameters, run_node
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32, Float32MultiArray
+
+from amos_experiment.msgdefs import ros2msg_definition
+from amos_experiment.recording import TickTable
+
+#: Every topic of the graph: relative name -> (type, QoS).
+RECORDED_TOPICS: dict[str, tuple[type, Any]] = {
+    Topics.AW: (Float32, TICK_QOS),
+    Topics.IR7: (Float32, TICK_QOS),
+    Topics.SENSORS_RAW: (Float32MultiArray, TICK_QOS),
+    Topics.CS: (Float32, TICK_QOS),
+    Topics.US: (Float32, TICK_QOS),
+    Topics.RHO1: (Float32, LATCHED_QOS),
+    Topics.V: (Float32, TICK_QOS),
+    Topics.JOINT_COMMANDS: (JointState, TICK_QOS),
+    Topics.JOINT_STATES: (JointState, TICK_QOS),
+    Topics.ODOM: (Odometry, TICK_QOS),
+    Topics.PREDATOR_DISTANCE: (Float32, TICK_QOS),
+    Topics.SCENARIO: (Float32MultiArray, TICK_QOS),
+    Topics.CLOCK: (Clock, TICK_QOS),
+}
+_FLOAT_COLUMNS = {
+    Topics.AW: "aw_raw",
+    Topics.IR7: "ir7_raw",
+    Topics.CS: "cs",
+    Topics.US: "us",
+    Topics.RHO1: "rho1",
+    Topics.V: "v",
+    Topics.PREDATOR_DISTANCE: "predator_distance",
+}
+_TC_INDEX = JOINT_NAMES.index("TR1")
+
+
+def _type_name(message_type: type) -> str:
+    module = message_type.__module__.split(".")[0]
+    return f"{module}/msg/{message_type.__name__}"
+
+
+class RecorderNode(Node):
+    def __init__(self, **node_options: Any) -> None:
+        node_options.setdefault("namespace", DEFAULT_NAMESPACE)
+        super().__init__(NodeNames.RECORDER, **node_options)
+        self.params = ValidatedParameters(
+            self,
+            [ParamSpec("out_dir", "", "folder for run.mcap; empty = no MCAP", read_only=True)],
+        )
+        self.table = TickTable()
+        self.scenario: tuple[float, ...] = ()
+        self.ticks = 0
+        self.wall_start = time.monotonic()
+        self.sim_time = 0.0
+        self._file = None
+        self._writer: Writer | None = None
+        self._channels: dict[str, int] = {}
+        out_dir = self.params["out_dir"]
+        if out_dir:
+            Path(out_dir).mkdir(parents=True, exist_ok=True)
+            self._file = open(Path(out_dir) / "run.mcap", "wb")  # noqa: SIM115 - closed in close()
+            self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+            self._writer.start(profile="ros2", library="amos-ros recorder")
+        for topic, (message_type, qos) in RECORDED_TOPICS.items():
+            full_name = self.resolve_topic_name(topic)
+            if self._writer is not None:
+                type_name = _type_name(message_type)
+                schema = self._writer.register_schema(
+                    type_name, SchemaEncoding.ROS2, ros2msg_definition(type_name).encode()
+                )
+                self._channels[topic] = self._writer.register_channel(
+                    full_name, MessageEncoding.CDR, schema
+                )
+            self.create_subscription(
+                message_type,
+                topic,
+                lambda data, t=topic, k=message_type: self._on_message(t, k, data),
+                qos,
+                raw=True,
+            )
+
+    def _on_message(self, topic: str, message_type: type, data: bytes) -> None:
+        if topic == Topics.CLOCK:
+            clock = deserialize_message(data, Clock).clock
+            self.sim_time = clock.sec + clock.nanosec * 1e-9
+            self.table.start_tick(self.sim_time)
+            self.ticks += 1
+        elif topic in _FLOAT_COLUMNS:
+            self.table.update(**{_FLOAT_COLUMNS[topic]: deserialize_message(data, Float32).data})
+        elif topic == Topics.JOINT_COMMANDS:
+            command = deserialize_message(data, JointState)
+            if len(command.position) > _TC_INDEX:
+                self.table.update(m_tc=command.position[_TC_INDEX])
+        elif topic == Topics.ODOM:
+            self._on_odom(deserialize_message(data, Odometry))
+        elif topic == Topics.SCENARIO:
+            self.scenario = tuple(deserialize_message(data, Float32MultiArray).data)
+            if len(self.scenario) >= 2:
+                self.table.update(attack=self.scenario[0], phase=self.scenario[1])
+        if self._writer is not None:
+            stamp = int(self.sim_time * 1e9)
+            self._writer.add_message(
+                self._channels[topic], log_time=stamp, data=bytes(data), publish_time=stamp
+            )
+
+    def _on_odom(self, odom: Odometry) -> None:
+        q = odom.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        linear = odom.twist.twist.linear
+        self.table.update(
+            forward_speed=linear.x * math.cos(yaw) + linear.y * math.sin(yaw),
+            x=odom.pose.pose.position.x,
+            y=odom.pose.pose.position.y,
+        )
+
+    @property
+    def finished(self) -> bool:
+        return len(self.scenario) >= 5 and self.scenario[4] > 0.5
+
+    def close(self) -> None:
+        self.table.close_tick()
+        if self.params["out_dir"]:
+            self.table.write_csv(Path(self.params["out_dir"]) / "timeseries.csv")
+        if self._writer is not None:
+            self._writer.finish()
+            self._writer = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,72 @@
+"""The experiment's per-tick table (pure Python): one row per control tick, written as CSV."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+#: Columns of timeseries.csv, in order, with their meaning (also in the README).
+COLUMNS: dict[str, str] = {
+    "t": "simulated time of the tick, s",
+    "aw_raw": "raw auditory-wind reading, 0..1",
+    "ir7_raw": "raw rear infrared reading, 0..1",
+    "cs": "conditioned stimulus (preprocessed AW), 0/1",
+    "us": "unconditioned stimulus (preprocessed IR7), 0/1",
+    "rho1": "plastic weight",
+    "v": "learner output",
+    "m_tc": "motor command of the right front TC joint TR1 (the paper's M), rad",
+    "forward_speed": "body speed along its heading, m/s",
+    "predator_distance": "tail tip to predator, m (inf when none)",
+    "attack": "current attack, 1-based (0 before the first)",
+    "phase": "scenario phase code (see sim/scenario)",
+    "x": "body position x, m",
+    "y": "body position y, m",
+}
+
+
+class TickTable:
+    """Collects the newest value of each column and closes a row once per tick."""
+
+    def __init__(self) -> None:
+        self.rows: list[dict[str, float]] = []
+        self._current: dict[str, float] = {name: math.nan for name in COLUMNS}
+        self._open = False
+
+    def update(self, **values: float) -> None:
+        for name, value in values.items():
+            if name not in COLUMNS:
+                raise ValueError(f"unknown column {name!r}")
+            self._current[name] = float(value)
+
+    def start_tick(self, t: float) -> None:
+        """A new tick began at sim time ``t``: close the previous row first."""
+        self.close_tick()
+        self._current["t"] = float(t)
+        self._open = True
+
+    def close_tick(self) -> None:
+        if self._open:
+            self.rows.append(dict(self._current))
+            self._open = False
+
+    def column(self, name: str) -> list[float]:
+        return [row[name] for row in self.rows]
+
+    def write_csv(self, path: Path) -> None:
+        with open(path, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(COLUMNS))
+            writer.writeheader()
+            for row in self.rows:
+                writer.writerow({k: f"{v:.6g}" for k, v in row.items()})
+
+
+def read_csv(path: Path) -> dict[str, list[float]]:
+    """Columns of a timeseries.csv as lists of floats."""
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        columns: dict[str, list[float]] = {name: [] for name in reader.fieldnames or []}
+        for row in reader:
+            for name, value in row.items():
+                columns[name].append(float(value))
+    return columns

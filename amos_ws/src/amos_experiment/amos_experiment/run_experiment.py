@@ -1,0 +1,306 @@
+"""The learning experiment: run the graph through the predator scenario, then write the report.
+
+    python -m amos_experiment.run_experiment [--profile escape|paper] [--compare] [--attacks N]
+        [--mu X] [--seed S] [--realtime] [--out DIR] [--in-process]
+
+By default the four nodes run as separate processes, started as ``ros2 run`` would start them
+(the package prefix from the ament index, then lib/PKG/EXE), and this process records. With
+``--in-process`` every node is spun in this one process instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames
+from ament_index_python.packages import get_package_prefix
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from amos_experiment import figure, metrics
+from amos_experiment.recorder_node import RecorderNode
+
+PROFILES = ("escape", "paper")
+EXECUTABLES = (
+    ("amos_preprocess", NodeNames.PREPROCESS),
+    ("amos_learning", NodeNames.ICO),
+    ("amos_cpg", NodeNames.CPG),
+    ("amos_sim_bridge", NodeNames.SIM_BRIDGE),
+)
+#: Progress is printed at each attack change and at least this often (simulated seconds).
+PROGRESS_EVERY_S = 10.0
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    profile: str = "escape"
+    attacks: int = 6
+    mu: float = 0.35
+    seed: int = 0
+    realtime: bool = False
+    namespace: str = DEFAULT_NAMESPACE
+    #: Extra sim_bridge_node parameters, e.g. {"scenario.max_attack_s": 20.0}.
+    bridge_parameters: dict[str, Any] = field(default_factory=dict)
+    #: Wall-clock limit of the whole run.
+    timeout_s: float = 1800.0
+
+    def node_parameters(self, out_dir: Path) -> dict[str, dict[str, Any]]:
+        """Parameters of each node, by executable name."""
+        return {
+            NodeNames.PREPROCESS: {},
+            NodeNames.ICO: {"mu": self.mu, "weight_file": str(out_dir / "rho1.json")},
+            NodeNames.CPG: {"profile": self.profile},
+            NodeNames.SIM_BRIDGE: {
+                "mode": "realtime" if self.realtime else "lockstep",
+                "seed": self.seed,
+                "scenario.attacks": self.attacks,
+                **self.bridge_parameters,
+            },
+        }
+
+
+@dataclass
+class RunResult:
+    columns: dict[str, list[float]]
+    metrics: dict[str, Any]
+    out_dir: Path
+
+
+def _progress_printer(config: ExperimentConfig, out: Callable[[str], None]) -> Callable:
+    last = {"attack": -1.0, "t": -math.inf}
+
+    def report(recorder: RecorderNode) -> None:
+        rows = recorder.table.rows
+        if not rows or len(recorder.scenario) < 2:
+            return
+        row = rows[-1]
+        attack, phase = recorder.scenario[0], int(recorder.scenario[1])
+        if attack == last["attack"] and row["t"] - last["t"] < PROGRESS_EVERY_S:
+            return
+        last.update(attack=attack, t=row["t"])
+        out(
+            f"[{config.profile}] attack {int(attack)} of {config.attacks} "
+            f"({SCENARIO_PHASES[phase]}), t = {row['t']:6.1f} s, rho1 = {row['rho1']:.2f}, "
+            f"v = {row['v']:.2f}, speed = {row['forward_speed']:.3f} m/s, "
+            f"predator {row['predator_distance']:.2f} m"
+        )
+
+    return report
+
+
+def _spin_until_finished(
+    executor: SingleThreadedExecutor,
+    recorder: RecorderNode,
+    config: ExperimentConfig,
+    out: Callable[[str], None],
+    alive: Callable[[], str | None] = lambda: None,
+) -> None:
+    report = _progress_printer(config, out)
+    deadline = time.monotonic() + config.timeout_s
+    while not recorder.finished:
+        executor.spin_once(timeout_sec=0.1)
+        report(recorder)
+        problem = alive()
+        if problem:
+            raise RuntimeError(problem)
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the experiment did not finish within {config.timeout_s} s")
+
+
+def _make_node(node_class: type, context: Context, namespace: str, values: dict[str, Any]):
+    overrides = [Parameter(k, value=v) for k, v in values.items()]
+    return node_class(context=context, namespace=namespace, parameter_overrides=overrides)
+
+
+def run(
+    config: ExperimentConfig,
+    out_dir: Path,
+    *,
+    in_process: bool = False,
+    out: Callable[[str], None] = print,
+) -> RunResult:
+    """Run one experiment and write timeseries.csv, metrics.json, figure.png and run.mcap."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    recorder = _make_node(RecorderNode, context, config.namespace, {"out_dir": str(out_dir)})
+    executor.add_node(recorder)
+    nodes: list[Any] = []
+    processes: list[subprocess.Popen] = []
+    started = time.monotonic()
+    try:
+        parameters = config.node_parameters(out_dir)
+        if in_process:
+            nodes = _start_in_process(context, config, parameters)
+            for node in nodes:
+                executor.add_node(node)
+        else:
+            processes = _start_processes(config, parameters, out_dir)
+        started = time.monotonic()
+
+        def alive() -> str | None:
+            for process in processes:
+                if process.poll() is not None:
+                    return f"{process.args[0]} exited with {process.returncode}; see {out_dir}"
+            return None
+
+        _spin_until_finished(executor, recorder, config, out, alive)
+        wall = time.monotonic() - started
+    finally:
+        for process in processes:
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for process in processes:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+        for node in [*nodes, recorder]:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    if not recorder.table.rows:
+        raise RuntimeError(f"no tick was recorded; see the node logs in {out_dir}")
+    columns = {name: recorder.table.column(name) for name in recorder.table.rows[0]}
+    result = metrics.summary(
+        columns, profile=config.profile, mu=config.mu, seed=config.seed, wall_time_s=wall
+    )
+    (out_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
+    figure.draw([(columns, result)], out_dir / "figure.png")
+    return RunResult(columns, result, out_dir)
+
+
+def _start_in_process(
+    context: Context, config: ExperimentConfig, parameters: dict[str, dict[str, Any]]
+) -> list[Any]:
+    from amos_cpg.cpg_node import CpgNode
+    from amos_learning.ico_node import IcoNode
+    from amos_preprocess.preprocess_node import PreprocessNode
+    from amos_sim_bridge.sim_bridge_node import SimBridgeNode
+
+    classes = {
+        NodeNames.PREPROCESS: PreprocessNode,
+        NodeNames.ICO: IcoNode,
+        NodeNames.CPG: CpgNode,
+        NodeNames.SIM_BRIDGE: SimBridgeNode,
+    }
+    return [
+        _make_node(classes[name], context, config.namespace, parameters[name])
+        for _, name in EXECUTABLES
+    ]
+
+
+def _ros_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f"'{value}'"
+    return repr(value)
+
+
+def _start_processes(
+    config: ExperimentConfig, parameters: dict[str, dict[str, Any]], out_dir: Path
+) -> list[subprocess.Popen]:
+    processes = []
+    for package, executable in EXECUTABLES:
+        command = [
+            os.path.join(get_package_prefix(package), "lib", package, executable),
+            "--ros-args",
+            "-r",
+            f"__ns:={config.namespace}",
+        ]
+        for name, value in parameters[executable].items():
+            command += ["-p", f"{name}:={_ros_value(value)}"]
+        log = open(out_dir / f"{executable}.log", "w")  # noqa: SIM115 - the child owns it
+        processes.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT))
+        log.close()
+    return processes
+
+
+def _print_summary(result: dict[str, Any], out_dir: Path) -> None:
+    print(f"results in {out_dir}")
+    for attack in result["attacks"]:
+        print(
+            f"  attack {attack['index']}: US onsets {attack['us_onsets']}, "
+            f"rho1 after {attack['rho1_after']:.2f}, closest {attack['min_distance_m']} m, "
+            f"CS escape {attack['cs_escape']}, lead {attack['escape_lead_s']} s"
+        )
+    for key in (
+        "attacks_to_learn",
+        "speed_normal_m_s",
+        "speed_fast_m_s",
+        "realtime_factor",
+        "wall_time_s",
+        "profile",
+        "mu",
+        "seed",
+    ):
+        print(f"  {key}: {result[key]}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--profile", choices=PROFILES, default="escape")
+    parser.add_argument("--compare", action="store_true", help="run both profiles side by side")
+    parser.add_argument("--attacks", type=int, default=6)
+    parser.add_argument("--mu", type=float, default=0.35)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--realtime", action="store_true", help="14 Hz wall clock, not lockstep")
+    parser.add_argument("--out", type=Path, default=None, help="default results/<timestamp>/")
+    parser.add_argument("--in-process", action="store_true", help="spin all nodes in one process")
+    parser.add_argument("--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS)
+    options = parser.parse_args(argv)
+    if options.attacks < 1:
+        parser.error("--attacks must be at least 1")
+    if not math.isfinite(options.mu) or options.mu < 0:
+        parser.error("--mu must be a finite number >= 0")
+
+    out_dir = options.out
+    if out_dir is None:
+        out_dir = options.results_root / datetime.now().strftime("%Y%m%d-%H%M%S")
+        latest = options.results_root / "latest"
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if latest.is_symlink() or latest.exists():
+            latest.unlink()
+        latest.symlink_to(out_dir.name)
+    base = ExperimentConfig(
+        profile=options.profile,
+        attacks=options.attacks,
+        mu=options.mu,
+        seed=options.seed,
+        realtime=options.realtime,
+    )
+    profiles = PROFILES if options.compare else (options.profile,)
+    runs = []
+    for profile in profiles:
+        run_dir = out_dir / profile if options.compare else out_dir
+        result = run(replace(base, profile=profile), run_dir, in_process=options.in_process)
+        _print_summary(result.metrics, run_dir)
+        runs.append((result.columns, result.metrics))
+    if options.compare:
+        figure.draw(runs, out_dir / "figure.png")
+        print(f"comparison figure: {out_dir / 'figure.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""metrics.json from synthetic runs whose answer is known."""
+
+import math
+
+import numpy as np
+import pytest
+from amos_common.names import SCENARIO_PHASES
+from amos_experiment.metrics import attack_metrics, summary
+
+RATE = 14.0
+APPROACH = SCENARIO_PHASES.index("approach")
+RETREAT = SCENARIO_PHASES.index("retreat")
+PAUSE = SCENARIO_PHASES.index("pause")
+
+
+def synthetic_run(attacks: list[dict]) -> dict[str, list[float]]:
+    """Each attack: 10 s long, CS on throughout; 'us_at' = seconds into it the US switches on
+    (for 1 s) and the predator enters IR7 range; 'fast_at' = when v >= 0.5 begins (None: never)."""
+    rows = []
+    t = 0.0
+    rho1 = 0.0
+    for k, attack in enumerate(attacks, start=1):
+        for i in range(int(12 * RATE)):
+            s = i / RATE
+            phase = APPROACH if s < 8 else RETREAT if s < 10 else PAUSE
+            cs = 1.0 if s < 10 else 0.0
+            us_at, fast_at = attack.get("us_at"), attack.get("fast_at")
+            us = 1.0 if us_at is not None and us_at <= s < us_at + 1 else 0.0
+            if us_at is not None and abs(s - us_at) < 0.5 / RATE:
+                rho1 += 0.35
+            v = us + rho1 * cs if fast_at is None else (1.0 if s >= fast_at and s < 10 else 0.0)
+            in_range = us_at is not None and us_at <= s < us_at + 0.5
+            rows.append(
+                {
+                    "t": t,
+                    "aw_raw": 0.8 * cs,
+                    "ir7_raw": 0.5 if in_range else 0.0,
+                    "cs": cs,
+                    "us": us,
+                    "rho1": rho1,
+                    "v": v,
+                    "m_tc": 0.0,
+                    "forward_speed": 0.17 if v >= 1 else 0.07,
+                    "predator_distance": 1.0 - 0.08 * s if s < 10 else math.inf,
+                    "attack": float(k),
+                    "phase": float(phase),
+                    "x": 0.0,
+                    "y": 0.0,
+                }
+            )
+            t += 1 / RATE
+    return {name: [row[name] for row in rows] for name in rows[0]}
+
+
+def test_caught_attacks_count_us_onsets_and_rho1() -> None:
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}]))
+    assert [a["us_onsets"] for a in result] == [1, 1]
+    assert [a["rho1_after"] for a in result] == pytest.approx([0.35, 0.70])
+    assert not any(a["cs_escape"] for a in result)
+
+
+def test_escape_before_any_us_counts_as_cs_escape_with_its_lead() -> None:
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"fast_at": 1.0}]))
+    second = result[1]
+    assert second["cs_escape"] and second["us_onsets"] == 0
+    # The predator never came within range: the attack's end (10 s - 1 tick) stands for it.
+    assert second["escape_lead_s"] == pytest.approx(10.0 - 1 / RATE - 1.0, abs=0.01)
+
+
+def test_reflex_escape_has_no_lead() -> None:
+    # Fast walking starts with the US, when the predator is already in IR7 range: no head start.
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}]))
+    assert result[0]["escape_lead_s"] == pytest.approx(0.0)
+    assert not result[0]["cs_escape"]
+
+
+def test_attacks_to_learn_is_the_first_attack_escaped_on_the_sound_alone() -> None:
+    columns = synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}, {"fast_at": 1.0}, {"fast_at": 1.0}])
+    report = summary(columns, profile="escape", mu=0.35, seed=0, wall_time_s=10.0)
+    assert report["attacks_to_learn"] == 3
+    assert [a["index"] for a in report["attacks"]] == [1, 2, 3, 4]
+    assert report["speed_fast_m_s"] == pytest.approx(0.17)
+    assert report["speed_normal_m_s"] == pytest.approx(0.07)
+    assert report["realtime_factor"] == pytest.approx(np.round(columns["t"][-1] / 10.0, 2))
+
+
+def test_no_cs_escape_gives_null_attacks_to_learn() -> None:
+    report = summary(
+        synthetic_run([{"us_at": 5.0}]), profile="paper", mu=0.35, seed=1, wall_time_s=1.0
+    )
+    assert report["attacks_to_learn"] is None
+    assert report["profile"] == "paper" and report["seed"] == 1

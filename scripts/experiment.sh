@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# experiment.sh [--profile escape|paper] [--compare] [--attacks N] [--mu X] [--seed S]
+#               [--realtime] [--out DIR] [--in-process]
+# The main job: the predator-recognition learning experiment in simulation, headless. Sets up
+# on first use, runs the four nodes in lockstep through the predator scenario and writes
+# timeseries.csv, metrics.json, figure.png and run.mcap to DIR (default results/<timestamp>/,
+# with results/latest pointing at the newest).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/lib/common.sh"
+user_domain="${ROS_DOMAIN_ID:-}"
+"$here/setup.sh"
+amos_activate
+if [ -z "$user_domain" ]; then
+  amos_claim_domain
+fi
+cd "$AMOS_ROOT"
+amos_say "experiment: ROS_DOMAIN_ID=$ROS_DOMAIN_ID (watch live with ROS_DOMAIN_ID=$ROS_DOMAIN_ID ./scripts/echo.sh /amos/learning/rho1)"
+python -m amos_experiment.run_experiment "$@"
