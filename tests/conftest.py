@@ -34,7 +34,7 @@ class NodeProcess:
     def __init__(self, package: str, executable: str, *ros_args: str, log_dir: Path) -> None:
         self.name = executable
         self.stdout_path = log_dir / f"{executable}.{os.getpid()}.{id(self)}.out"
-        self._out = open(self.stdout_path, "w")  # noqa: SIM115 - closed in stop()
+        self._out = open(self.stdout_path, "w")
         command = [str(ROOT / "scripts" / "ros2run.sh"), package, executable]
         if ros_args:
             command += ["--ros-args", *ros_args]
@@ -46,7 +46,7 @@ class NodeProcess:
         self._out.flush()
         return self.stdout_path.read_text()
 
-    def signal(self, signum: int) -> None:
+    def send_signal(self, signum: int) -> None:
         self.process.send_signal(signum)
 
     def stop(self, signum: int = signal.SIGINT, timeout_s: float = 15.0) -> int:

@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 INSTALL = ROOT / "amos_ws" / "install"
@@ -40,9 +41,7 @@ def test_executable_and_params_file_installed(package: str, executable: str) -> 
 
 def _wait_for_node(graph, name: str, namespace: str, timeout_s: float = 30.0) -> None:
     probe = graph.probe()
-    graph.spin_until(
-        lambda: (name, namespace) in probe.get_node_names_and_namespaces(), timeout_s
-    )
+    graph.spin_until(lambda: (name, namespace) in probe.get_node_names_and_namespaces(), timeout_s)
 
 
 @pytest.mark.graph

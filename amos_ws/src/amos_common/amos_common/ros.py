@@ -69,7 +69,11 @@ class ParamSpec:
         descriptor = ParameterDescriptor(
             name=self.name, type=_TYPES[kind], description=text, read_only=self.read_only
         )
-        if kind is float and (self.minimum is not None or self.maximum is not None):
+        bounded = self.minimum is not None or self.maximum is not None
+        if bounded and self.nan_means_unset:
+            # rclpy would refuse NaN against a range: state it and check it ourselves.
+            descriptor.description += f" (range {self.minimum}..{self.maximum}, or .nan)"
+        elif kind is float and bounded:
             descriptor.floating_point_range = [
                 FloatingPointRange(
                     from_value=-math.inf if self.minimum is None else float(self.minimum),

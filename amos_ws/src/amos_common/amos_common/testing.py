@@ -83,7 +83,7 @@ class Probe(Node):
         )
         self.graph = graph
         self.received: dict[str, list[Any]] = {}
-        self._publishers: dict[str, Any] = {}
+        self._probe_publishers: dict[str, Any] = {}
 
     def record(self, topic: str, message_type: type, qos: QoSProfile = TICK_QOS) -> list[Any]:
         messages: list[Any] = []
@@ -92,16 +92,31 @@ class Probe(Node):
         return messages
 
     def publisher(self, topic: str, message_type: type, qos: QoSProfile = TICK_QOS) -> Any:
-        if topic not in self._publishers:
-            self._publishers[topic] = self.create_publisher(message_type, topic, qos)
-        return self._publishers[topic]
+        if topic not in self._probe_publishers:
+            self._probe_publishers[topic] = self.create_publisher(message_type, topic, qos)
+        return self._probe_publishers[topic]
 
     def wait_for_subscribers(self, topic: str, count: int = 1, timeout_s: float = 10.0) -> None:
-        publisher = self._publishers[topic]
+        publisher = self._probe_publishers[topic]
         self.graph.spin_until(lambda: publisher.get_subscription_count() >= count, timeout_s)
 
     def wait_for_publishers(self, topic: str, count: int = 1, timeout_s: float = 10.0) -> None:
-        self.graph.spin_until(lambda: self.count_publishers(topic) >= count, timeout_s)
+        """Wait until ``count`` publishers of ``topic`` exist and those spun in this graph have
+        matched a subscription (so that their next message is not lost)."""
+        full_name = self.resolve_topic_name(topic)
+
+        def matched() -> bool:
+            local = [
+                publisher
+                for node in self.graph.nodes
+                for publisher in node.publishers
+                if publisher.topic_name == full_name
+            ]
+            return self.count_publishers(topic) >= count and all(
+                p.get_subscription_count() > 0 for p in local
+            )
+
+        self.graph.spin_until(matched, timeout_s)
 
 
 @contextmanager

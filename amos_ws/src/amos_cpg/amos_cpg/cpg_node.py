@@ -43,7 +43,12 @@ def parameter_specs() -> list[ParamSpec]:
         for name in INPUT_NAMES
     ]
     specs += [
-        ParamSpec(f"gait.{f.name}", float(getattr(defaults, f.name)), f"gait {f.name}", unit="rad")
+        ParamSpec(
+            f"gait.{f.name}",
+            float(getattr(defaults, f.name)),
+            f"gait {f.name}",
+            unit="rad" if ("amplitude" in f.name or "offset" in f.name) else "",
+        )
         for f in fields(GaitParams)
     ]
     return specs

@@ -1,0 +1,52 @@
+"""cpg_node through its topics, spun in one process."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from amos_common.names import JOINT_NAMES, Topics
+from amos_cpg.cpg_node import CpgNode
+from node_helpers import send_tick, set_parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32
+
+pytestmark = pytest.mark.graph
+
+
+def _tc_signal(commands: list[JointState]) -> np.ndarray:
+    index = JOINT_NAMES.index("TR1")
+    return np.array([c.position[index] for c in commands])
+
+
+def _frequency_and_amplitude(signal: np.ndarray, rate_hz: float = 14.0) -> tuple[float, float]:
+    centred = signal - signal.mean()
+    crossings = np.flatnonzero((centred[:-1] < 0) & (centred[1:] >= 0))
+    frequency = (len(crossings) - 1) / ((crossings[-1] - crossings[0]) / rate_hz)
+    return frequency, (signal.max() - signal.min()) / 2
+
+
+def test_faster_drive_raises_tc_frequency_and_amplitude(graph) -> None:
+    graph.add(CpgNode)
+    probe = graph.probe()
+    commands = probe.record(Topics.JOINT_COMMANDS, JointState)
+    probe.publisher(Topics.V, Float32)
+    probe.wait_for_subscribers(Topics.V)
+    probe.wait_for_publishers(Topics.JOINT_COMMANDS)
+    for _ in range(200):
+        send_tick(graph, probe, {Topics.V: 0.0}, commands)
+    for _ in range(200):
+        send_tick(graph, probe, {Topics.V: 1.0}, commands)
+    assert all(list(c.name) == list(JOINT_NAMES) for c in commands)
+    f_normal, a_normal = _frequency_and_amplitude(_tc_signal(commands[60:200]))
+    f_fast, a_fast = _frequency_and_amplitude(_tc_signal(commands[260:]))
+    assert f_normal == pytest.approx(0.66, abs=0.06)
+    assert f_fast == pytest.approx(1.09, abs=0.08)
+    assert a_fast > 1.3 * a_normal
+
+
+def test_unknown_profile_is_refused(graph) -> None:
+    node = graph.add(CpgNode)
+    graph.probe()
+    assert not set_parameter(graph, "cpg_node", "profile", "sprint")
+    assert node.get_parameter("profile").value == "escape"
+    assert set_parameter(graph, "cpg_node", "profile", "paper")

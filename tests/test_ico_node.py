@@ -1,0 +1,114 @@
+"""ico_node through its topics, spun in one process."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from amos_common.names import Topics
+from amos_common.ros import LATCHED_QOS
+from amos_learning.ico_node import IcoNode
+from node_helpers import send_tick, set_parameter
+from std_msgs.msg import Float32
+from std_srvs.srv import Trigger
+
+pytestmark = pytest.mark.graph
+
+
+def paired_attack(graph, probe, out, ticks_before_us: int = 3, us_ticks: int = 5) -> None:
+    for _ in range(ticks_before_us):
+        send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
+    for _ in range(us_ticks):
+        send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V])
+    for _ in range(3):
+        send_tick(graph, probe, {Topics.CS: 0.0, Topics.US: 0.0}, out[Topics.V])
+
+
+def ico_outputs(graph, probe):
+    recorded = {Topics.V: probe.record(Topics.V, Float32)}
+    recorded[Topics.RHO1] = probe.record(Topics.RHO1, Float32, LATCHED_QOS)
+    for topic in (Topics.CS, Topics.US):
+        probe.publisher(topic, Float32)
+        probe.wait_for_subscribers(topic)
+    probe.wait_for_publishers(Topics.V)
+    graph.spin_until(lambda: len(recorded[Topics.RHO1]) >= 1)
+    return recorded
+
+
+def test_three_paired_attacks_raise_rho1_by_mu_each(graph, tmp_path: Path) -> None:
+    graph.add(IcoNode, weight_file=str(tmp_path / "rho1.json"))
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    rho1_after = []
+    for _ in range(3):
+        paired_attack(graph, probe, out)
+        rho1_after.append(out[Topics.RHO1][-1].data)
+    assert rho1_after == pytest.approx([0.35, 0.70, 1.05], abs=1e-6)
+    # CS alone after learning drives v = rho1 (fast walking); CS and US together v = 1 + rho1.
+    v = send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V]).data
+    assert v == pytest.approx(1.05, abs=1e-6)
+    v = send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V]).data
+    assert v == pytest.approx(2.05 + 0.35, abs=1e-6)  # that onset was paired too
+
+
+def test_us_alone_and_us_offset_do_not_change_rho1(graph) -> None:
+    graph.add(IcoNode)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    for cs, us in [(0, 1), (0, 1), (0, 0), (1, 0), (1, 0), (0, 0)]:
+        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, out[Topics.V])
+    assert {m.data for m in out[Topics.RHO1]} == {0.0}
+    assert [m.data for m in out[Topics.V]] == [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+
+
+def test_rho1_survives_a_restart_and_a_late_echo_sees_it(graph, tmp_path: Path) -> None:
+    weight_file = tmp_path / "rho1.json"
+    node = graph.add(IcoNode, weight_file=str(weight_file))
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    paired_attack(graph, probe, out)
+    graph.executor.remove_node(node)
+    graph.nodes.remove(node)
+    node.destroy_node()
+    graph.add(IcoNode, weight_file=str(weight_file))
+    late = graph.probe()
+    seen = late.record(Topics.RHO1, Float32, LATCHED_QOS)
+    graph.spin_until(lambda: len(seen) >= 1)
+    assert seen[-1].data == pytest.approx(0.35)
+
+
+def test_nan_input_is_rejected_and_rho1_unchanged(graph) -> None:
+    graph.add(IcoNode)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: math.nan}, out[Topics.V])
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 7.0}, out[Topics.V])
+    assert all(math.isfinite(m.data) for m in out[Topics.V] + out[Topics.RHO1])
+    assert out[Topics.RHO1][-1].data == 0.0
+
+
+def test_reset_service_returns_rho1_to_its_initial_value(graph) -> None:
+    graph.add(IcoNode, rho1_initial=0.1)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    paired_attack(graph, probe, out)
+    assert out[Topics.RHO1][-1].data == pytest.approx(0.45)
+    client = probe.create_client(Trigger, f"{graph.namespace}/ico_node/reset")
+    graph.spin_until(client.service_is_ready)
+    future = client.call_async(Trigger.Request())
+    graph.spin_until(future.done)
+    assert future.result().success
+    graph.spin_until(lambda: out[Topics.RHO1][-1].data == pytest.approx(0.1))
+
+
+def test_invalid_learning_rate_is_refused_and_the_old_one_stays(graph) -> None:
+    node = graph.add(IcoNode)
+    graph.probe()
+    assert not set_parameter(graph, "ico_node", "mu", -0.5)
+    assert not set_parameter(graph, "ico_node", "mu", math.nan)
+    assert not set_parameter(graph, "ico_node", "weight_file", "/tmp/elsewhere.json")
+    assert node.get_parameter("mu").value == 0.35
+    assert set_parameter(graph, "ico_node", "mu", 1.0)
+    assert node.get_parameter("mu").value == 1.0
