@@ -160,7 +160,9 @@ def _settled_outputs(v: float, profile: str, ticks: int) -> np.ndarray:
     return outputs[ticks // 2 :]
 
 
-def phase_advance(v: float, profile: str = DEFAULT_PROFILE, ticks: int = DEFAULT_PROBE_TICKS) -> float:
+def phase_advance(
+    v: float, profile: str = DEFAULT_PROFILE, ticks: int = DEFAULT_PROBE_TICKS
+) -> float:
     """Mean rotation of the outputs per tick, in radians, measured after the transient.
 
     Positive: counter-clockwise in the (o1, o2) plane (o1 leads o2); negative: the reverse;

@@ -3,32 +3,42 @@
 Signal flow per tick (model.md §3)::
 
     v ─► I1..I5 (drive_inputs, or fixed overrides)
-    v ─► CPG (c0, c1) ─► PSN (p10, p11; I3 swaps) ─┬─► CTr, FTi premotor neurons
-                                                  └─► x = tanh(g_x·p11) ─► VRN_R(x, I4), VRN_L(x, I5)
-                                                                              └─► TC premotor neurons
+    v ─► CPG (c0, c1) ─► PSN (p10, p11; I3 swaps) ─┬─► p10 ─► CTr, FTi premotor neurons
+                                                  └─► x = tanh(g_x·p11)
+    x, I4 ─► VRN_R ─┐
+    x, I5 ─► VRN_L ─┴─► TC premotor neurons
 
 Motor neurons (the paper's Fig. 1(c) weights are not in its text; this is our tripod design).
 For leg ``k`` with tripod sign ``s_k = +1`` for {R1, L2, R3} and ``−1`` for {L1, R2, L3}, and
 the VRN output ``o`` of its side, each joint has a tanh premotor neuron followed by a linear
 map onto the joint angle (rad; 0 = the standing posture)::
 
-    TC:   t = tanh(−w_T·s_k·o − 10·I1)               TC  = tc_offset_<front|middle|hind> + tc_amplitude·t
-    CTr:  c = tanh( w_C·s_k·p10 + θ_C + 10·I1)       CTr = ctr_offset + ctr_amplitude·(c + 1)/2
-    FTi:  f = tanh( w_F·s_k·p10 + θ_F − 10·I1)       FTi = fti_offset + fti_amplitude·(f + 1)/2
+    TC:   t = tanh(−w_T·s_k·o − 25·I1)           TC  = tc_offset_<pos> + tc_amplitude·t
+    CTr:  c = tanh( w_C·s_k·p10 + θ_C + 25·I1)   CTr = ctr_offset + ctr_amplitude·(c + 1)/2
+    FTi:  f = tanh( w_F·s_k·p10 + θ_F − 25·I1)   FTi = fti_offset + fti_amplitude·(f + 1)/2
     BJ  = backbone_offset,  TAIL = tail_offset        (held; not used for walking)
+
+(``<pos>`` = front, middle or hind; ``w_T, w_C, θ_C, w_F, θ_F`` are ``GaitParams`` fields.)
 
 * TC gets the VRN output through an inhibitory weight, so y = −1 (forward) makes every leg's TC
   follow ``s_k·x``. ``w_T = 1`` keeps the premotor neuron out of saturation (|t| ≤ 0.60), so the
   VRN's 0.47 vs 0.70 at |y| = 0.5 vs 1 reaches the joints.
-* CTr and FTi get the other PSN output; the negative bias saturates the neuron at −1 for the
-  whole stance half (the foot rests at the offset, flat) and lifts the leg during the other half.
+* CTr and FTi get the other PSN output through a steep neuron (w = 10, θ = −2): it rests at −1
+  (foot down at the offset, flat stance) except around the peak of ``s_k·p10``, so a leg is up
+  for about 40 % of the cycle and both tripods stand together at every hand-over.
   The CPG's o1 leads o2 by a quarter period, so with I3 = 1 the leg is up while its TC swings
   forward (CTr leads TC by ≈ 90°). ``fti_amplitude`` is signed: > 0 extends the tibia in swing.
 * The two tripods get opposite signs, hence anti-phase; both sides use the same convention
   (positive TC = forward, CTr = up, FTi = extension).
-* I1 = 1 (self-protective reflex) drives every premotor neuron into saturation (±10 against
-  inputs of at most ≈ ±3): all legs lifted (the body drops onto its belly), swung back by
-  ``tc_amplitude``, tibiae at their standing angle; no oscillation reaches the joints.
+* I1 = 1 (self-protective reflex) drives every premotor neuron into saturation (±25 against
+  rhythmic inputs of at most 17, checked by ``GaitParams.validate``): all legs lifted (the body
+  drops onto its belly), swung back by ``tc_amplitude``, tibiae at their standing angle; no
+  oscillation reaches the joints (it is below 1e-6 rad).
+
+Walking patterns (docs/locomotion.md): I4 = I5 < 0 forward, > 0 backward, I4 = −I5 turning on
+the spot, one side 0 curving, both 0 stepping on the spot; I3 = 0 swaps the PSN outputs and so
+reverses the stepping (no sideways gait: with one I3 and mirrored legs the lateral FTi strokes
+of the two sides cancel); I2 is accepted but not wired.
 
 The commands are finally clipped to ``JOINT_LIMITS``; ``GaitParams.validate`` already refuses
 ranges that do not fit, so the clip is only a guard.
@@ -57,7 +67,10 @@ from amos_cpg.psn import PhaseSwitchingNetwork
 from amos_cpg.vrn import vrn
 
 #: Weight of the reflex input I1 onto every premotor neuron (saturates them).
-REFLEX_WEIGHT = 10.0
+REFLEX_WEIGHT = 25.0
+#: Largest rhythmic input |weight·signal| + |bias| a premotor neuron may get, so that I1 = 1
+#: still saturates it (tanh(25 − 17) differs from 1 by 2e-7).
+MAX_RHYTHMIC_DRIVE = 17.0
 
 INPUT_NAMES: tuple[str, ...] = ("i1", "i2", "i3", "i4", "i5")
 
@@ -164,10 +177,12 @@ class GaitParams:
     vrn_x_gain: float = 3.5
     #: TC premotor weight from the VRN output (inhibitory: t = tanh(−tc_weight·s·o)).
     tc_weight: float = 1.0
-    ctr_weight: float = 5.0
-    ctr_bias: float = -0.5
-    fti_weight: float = 5.0
-    fti_bias: float = -0.5
+    #: CTr premotor c = tanh(ctr_weight·s·p10 + ctr_bias); steep, so stance is flat.
+    ctr_weight: float = 10.0
+    ctr_bias: float = -2.0
+    #: FTi premotor f = tanh(fti_weight·s·p10 + fti_bias), in phase with the CTr lift.
+    fti_weight: float = 10.0
+    fti_bias: float = -2.0
 
     def validate(self) -> None:
         """Raise ``ValueError`` unless every field is finite and every range fits its limits."""
@@ -185,16 +200,41 @@ class GaitParams:
         for name in ("vrn_x_gain", "tc_weight", "ctr_weight", "fti_weight"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"gait.{name} must be > 0, got {getattr(self, name)}")
+        # |p10| < 1 and |o_VRN| <= 0.70 bound the rhythmic input of each premotor neuron
+        drives = {
+            "tc_weight·0.70": self.tc_weight * 0.70,
+            "ctr_weight + |ctr_bias|": self.ctr_weight + abs(self.ctr_bias),
+            "fti_weight + |fti_bias|": self.fti_weight + abs(self.fti_bias),
+        }
+        for what, drive in drives.items():
+            if drive > MAX_RHYTHMIC_DRIVE:
+                raise ValueError(
+                    f"gait {what} = {drive:g} exceeds {MAX_RHYTHMIC_DRIVE:g}: the reflex input I1 "
+                    f"(weight {REFLEX_WEIGHT:g}) would no longer hold a static posture"
+                )
         for leg, position in _LEG_POSITION.items():
             offset = getattr(self, f"tc_offset_{position}")
-            self._check_range(f"TR{leg}", f"tc_offset_{position} ± tc_amplitude",
-                              offset - self.tc_amplitude, offset + self.tc_amplitude)
-        self._check_range("CR1", "ctr_offset .. ctr_offset + ctr_amplitude",
-                          self.ctr_offset, self.ctr_offset + self.ctr_amplitude)
-        self._check_range("FR1", "fti_offset .. fti_offset + fti_amplitude",
-                          self.fti_offset, self.fti_offset + self.fti_amplitude)
-        self._check_range(BACKBONE_JOINT, "backbone_offset", self.backbone_offset,
-                          self.backbone_offset)
+            self._check_range(
+                f"TR{leg}",
+                f"tc_offset_{position} ± tc_amplitude",
+                offset - self.tc_amplitude,
+                offset + self.tc_amplitude,
+            )
+        self._check_range(
+            "CR1",
+            "ctr_offset .. ctr_offset + ctr_amplitude",
+            self.ctr_offset,
+            self.ctr_offset + self.ctr_amplitude,
+        )
+        self._check_range(
+            "FR1",
+            "fti_offset .. fti_offset + fti_amplitude",
+            self.fti_offset,
+            self.fti_offset + self.fti_amplitude,
+        )
+        self._check_range(
+            BACKBONE_JOINT, "backbone_offset", self.backbone_offset, self.backbone_offset
+        )
         self._check_range(TAIL_JOINT, "tail_offset", self.tail_offset, self.tail_offset)
 
     @staticmethod
@@ -233,7 +273,7 @@ class LocomotionController:
     def __init__(
         self,
         profile: str = DEFAULT_PROFILE,
-        gait: GaitParams = GaitParams(),  # noqa: B008 - frozen, immutable default
+        gait: GaitParams = GaitParams(),
         overrides: Mapping[str, float] | None = None,
     ) -> None:
         self._cpg = So2Cpg(profile)
