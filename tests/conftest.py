@@ -43,7 +43,8 @@ class NodeProcess:
         )
 
     def output(self) -> str:
-        self._out.flush()
+        if not self._out.closed:
+            self._out.flush()
         return self.stdout_path.read_text()
 
     def send_signal(self, signum: int) -> None:

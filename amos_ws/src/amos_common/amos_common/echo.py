@@ -96,12 +96,16 @@ class EchoNode(Node):
         if not types or not publishers:
             return False
         qos = QoSProfile(depth=10)
-        latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+        latched = all(
+            p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers
+        )
         best_effort = any(
             p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers
         )
         qos.durability = DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE
-        qos.reliability = ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE
+        qos.reliability = (
+            ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE
+        )
         self.subscription = self.create_subscription(
             message_class(types[0]), self._topic, self._print, qos
         )

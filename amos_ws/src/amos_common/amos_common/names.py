@@ -49,7 +49,7 @@ LEG_JOINT_NAMES: tuple[str, ...] = tuple(
 BACKBONE_JOINT = "BJ"
 TAIL_JOINT = "TAIL"
 #: Every commanded joint: 18 leg servos, the backbone joint and the tail.
-JOINT_NAMES: tuple[str, ...] = LEG_JOINT_NAMES + (BACKBONE_JOINT, TAIL_JOINT)
+JOINT_NAMES: tuple[str, ...] = (*LEG_JOINT_NAMES, BACKBONE_JOINT, TAIL_JOINT)
 
 #: Legs of each tripod; the two tripods move in anti-phase.
 TRIPOD_A = ("R1", "L2", "R3")

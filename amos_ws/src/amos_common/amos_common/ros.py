@@ -43,6 +43,7 @@ _TYPES = {
     int: ParameterType.PARAMETER_INTEGER,
     float: ParameterType.PARAMETER_DOUBLE,
     str: ParameterType.PARAMETER_STRING,
+    tuple: ParameterType.PARAMETER_DOUBLE_ARRAY,
 }
 
 
@@ -94,6 +95,8 @@ class ParamSpec:
     def check(self, value: Any) -> str | None:
         """Return why ``value`` is refused, or None when it is acceptable."""
         kind = type(self.default)
+        if kind is tuple:
+            return self._check_array(value)
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
@@ -108,6 +111,22 @@ class ParamSpec:
             return f"{self.name} must be <= {self.maximum}, got {value}"
         if self.choices and value not in self.choices:
             return f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}"
+        return None
+
+    def _check_array(self, value: Any) -> str | None:
+        try:
+            numbers = [float(v) for v in value]
+        except (TypeError, ValueError):
+            return f"{self.name} must be a list of numbers, got {value!r}"
+        if not numbers:
+            return f"{self.name} must not be empty"
+        for number in numbers:
+            if not math.isfinite(number):
+                return f"{self.name} must hold finite numbers, got {number}"
+            if self.minimum is not None and number < self.minimum:
+                return f"{self.name} values must be >= {self.minimum}, got {number}"
+            if self.maximum is not None and number > self.maximum:
+                return f"{self.name} values must be <= {self.maximum}, got {number}"
         return None
 
 
@@ -131,9 +150,7 @@ class ValidatedParameters:
         for spec in specs:
             node.declare_parameter(spec.name, spec.default, spec.descriptor())
         for spec in specs:
-            value = node.get_parameter(spec.name).value
-            if type(spec.default) is float and isinstance(value, int):
-                value = float(value)
+            value = _normalised(spec, node.get_parameter(spec.name).value)
             reason = spec.check(value)
             if reason is not None:
                 raise ValueError(f"invalid start-up parameter: {reason}")
@@ -154,7 +171,11 @@ class ValidatedParameters:
             if spec.read_only:
                 return self._refuse(f"{spec.name} is read-only after start")
             value = parameter.value
-            if type(spec.default) is float and isinstance(value, int) and not isinstance(value, bool):
+            if (
+                type(spec.default) is float
+                and isinstance(value, int)
+                and not isinstance(value, bool)
+            ):
                 value = float(value)
             reason = spec.check(value)
             if reason is not None:
@@ -171,6 +192,19 @@ class ValidatedParameters:
     def _refuse(self, reason: str) -> SetParametersResult:
         self._node.get_logger().warning(f"parameter change refused: {reason}")
         return SetParametersResult(successful=False, reason=reason)
+
+
+def _normalised(spec: ParamSpec, value: Any) -> Any:
+    """Integers given for a float parameter become floats; arrays become tuples of floats."""
+    kind = type(spec.default)
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if kind is tuple and value is not None and not isinstance(value, str):
+        try:
+            return tuple(float(v) for v in value)
+        except (TypeError, ValueError):
+            return value
+    return value
 
 
 def finite_or_none(value: float) -> float | None:
@@ -205,4 +239,3 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
             node.destroy_node()
         rclpy.try_shutdown()
     return exit_code
-

@@ -23,7 +23,9 @@ def test_param_spec_choices_and_unset_nan() -> None:
     profile = ParamSpec("profile", "escape", "p", choices=("escape", "paper"))
     assert profile.check("paper") is None
     assert "one of" in profile.check("fast")
-    override = ParamSpec("i1", math.nan, "override", minimum=-1.0, maximum=1.0, nan_means_unset=True)
+    override = ParamSpec(
+        "i1", math.nan, "override", minimum=-1.0, maximum=1.0, nan_means_unset=True
+    )
     assert override.check(math.nan) is None
     assert override.check(2.0) is not None
 

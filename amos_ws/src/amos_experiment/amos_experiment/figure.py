@@ -9,8 +9,8 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 PANELS = (
     ("m_tc", "M (TR1, rad)"),
@@ -64,7 +64,9 @@ def draw(
     )
     for column, (columns, metrics) in enumerate(runs):
         _draw_run(axes[:, column], columns, metrics)
-    figure.suptitle("AMOS learns that the 300 Hz sound predicts the predator (cf. the paper's Fig. 2)")
+    figure.suptitle(
+        "AMOS learns that the 300 Hz sound predicts the predator (cf. the paper's Fig. 2)"
+    )
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)

@@ -2,15 +2,16 @@
 
 Definitions (also in the README):
 - An attack is the ticks whose scenario attack index is k and whose phase is approach or retreat.
-- Fast walking: the learner output v is at least ``FAST_V`` (0.5: half-way between normal walking,
-  v = 0, and full escape, v >= 1, in the escape profile's v_loc = clip(v, 0, 1)).
+- Fast walking: the learner output v is at least ``FAST_V`` (0.5: half-way between normal
+  walking, v = 0, and full escape, v >= 1, in the escape profile's v_loc = clip(v, 0, 1)).
 - The predator is within IR7 range when the raw IR7 reading is above ``IR7_IN_RANGE``.
 - A US onset is a tick where US goes 0 -> 1.
-- ``cs_escape``: fast walking began in the attack before any US onset (or with none), with the CS on.
-- ``escape_lead_s``: (time the predator first came within IR7 range) - (time fast walking began);
-  when the predator never came within IR7 range, the end of the attack stands for that time, so
-  the figure is the escape's head start over the whole attack. Negative: the escape began only
-  after the predator was in range (a reflex escape). None when there was no fast walking.
+- ``cs_escape``: fast walking began in the attack before any US onset (or with none), with the
+  CS on.
+- ``escape_lead_s``: (time the predator first came within IR7 range) - (time fast walking
+  began); when the predator never came within IR7 range, the end of the attack stands for that
+  time, so the figure is the escape's head start over the whole attack. Negative: the escape
+  began only after the predator was in range (a reflex escape). None: no fast walking.
 - Speeds: mean forward speed over ticks where v has stayed below ``NORMAL_V`` (normal) or at or
   above 1 (fast) for ``STEADY_S`` seconds.
 """

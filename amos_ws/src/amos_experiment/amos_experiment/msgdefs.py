@@ -73,7 +73,7 @@ def _dependencies(text: str, package: str) -> list[str]:
 def ros2msg_definition(type_name: str, share_dirs: Iterable[Path] | None = None) -> str:
     """The full ``ros2msg`` schema text of ``type_name``, dependencies included."""
     dirs = list(share_dirs) if share_dirs is not None else _share_dirs()
-    package, name = _split(type_name)
+    package, _ = _split(type_name)
     root = find_msg_file(type_name, dirs).read_text()
     parts = [root.rstrip("\n")]
     seen: set[str] = set()

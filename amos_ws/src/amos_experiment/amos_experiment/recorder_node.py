@@ -73,7 +73,7 @@ class RecorderNode(Node):
         out_dir = self.params["out_dir"]
         if out_dir:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
-            self._file = open(Path(out_dir) / "run.mcap", "wb")  # noqa: SIM115 - closed in close()
+            self._file = open(Path(out_dir) / "run.mcap", "wb")
             self._writer = Writer(self._file, compression=CompressionType.ZSTD)
             self._writer.start(profile="ros2", library="amos-ros recorder")
         for topic, (message_type, qos) in RECORDED_TOPICS.items():

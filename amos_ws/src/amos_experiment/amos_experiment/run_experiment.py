@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames
 from ament_index_python.packages import get_package_prefix
+from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -230,7 +230,7 @@ def _start_processes(
         ]
         for name, value in parameters[executable].items():
             command += ["-p", f"{name}:={_ros_value(value)}"]
-        log = open(out_dir / f"{executable}.log", "w")  # noqa: SIM115 - the child owns it
+        log = open(out_dir / f"{executable}.log", "w")
         processes.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT))
         log.close()
     return processes
@@ -267,7 +267,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--realtime", action="store_true", help="14 Hz wall clock, not lockstep")
     parser.add_argument("--out", type=Path, default=None, help="default results/<timestamp>/")
     parser.add_argument("--in-process", action="store_true", help="spin all nodes in one process")
-    parser.add_argument("--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS
+    )
     options = parser.parse_args(argv)
     if options.attacks < 1:
         parser.error("--attacks must be at least 1")

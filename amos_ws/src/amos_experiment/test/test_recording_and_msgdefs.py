@@ -45,5 +45,7 @@ def test_ros2msg_definition_includes_every_dependency_once() -> None:
 def test_ros2msg_definition_decodes_with_mcap_ros2() -> None:
     from mcap_ros2._dynamic import generate_dynamic
 
-    decoders = generate_dynamic("sensor_msgs/msg/JointState", ros2msg_definition("sensor_msgs/msg/JointState"))
+    decoders = generate_dynamic(
+        "sensor_msgs/msg/JointState", ros2msg_definition("sensor_msgs/msg/JointState")
+    )
     assert "sensor_msgs/msg/JointState" in decoders

@@ -41,8 +41,11 @@ class IcoNode(Node):
         super().__init__(NodeNames.ICO, **node_options)
         self._learner = IcoLearner()
         self.params = ValidatedParameters(self, PARAMETERS, self._configure)
-        self._store = WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
+        self._store = (
+            WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
+        )
         self._unsaved = False
+        self._ticks = 0
         self._learner.reset(self._initial_rho1())
         self._held = {"cs": 0.0, "us": 0.0}
         self._joiner = TickJoiner(("cs", "us"))
@@ -87,16 +90,23 @@ class IcoNode(Node):
         if tick is None:
             return
         before = self._learner.rho1
-        v = self._learner.step(u0=tick["us"], u1=tick["cs"])
+        # The first tick after a (re)start has no previous US sample to differentiate against.
+        v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=self._ticks > 0)
+        self._ticks += 1
         if self._learner.rho1 != before:
-            self.get_logger().info(f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}")
+            self.get_logger().info(
+                f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}"
+            )
             self._unsaved = True
         self._save_if_needed()
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
         self._v_pub.publish(Float32(data=v))
 
     def _save_if_needed(self) -> None:
-        if self._store is None or not self._unsaved:
+        if self._store is None:
+            self._unsaved = False
+            return
+        if not self._unsaved:
             return
         try:
             self._store.save(self._learner.rho1)

@@ -15,29 +15,36 @@ and the raw reading enters as an input unit mapped linearly onto [0, 1]:
 
 All three neurons update synchronously, so a change of input needs at least two ticks to reach O.
 
-Design of the default weights (see docs/preprocessing.md for the measured numbers):
+Design of the default weights (docs/preprocessing.md lists the measured numbers). With
+c = the constant drive of a neuron and w its self-connection > 4, a logistic neuron has two stable
+states for c between its two folds; it switches on when c rises past the lower fold and off when
+c falls past the upper one.
 
-- H1 (W_in = 4, W_11 = 5, Theta_1 = -4.1) is a fast, weakly bistable latch. A one-tick spike
-  lifts its output to about 0.5 for a single tick only; a sustained input above about 0.44 drives
-  it to saturation within two ticks.
-- H2 (W_21 = 4, W_22 = 6, Theta_2 = -3.7) is a strongly bistable latch driven by H1. It switches
-  on when sigma(a_H1) exceeds about 0.28 and off only when sigma(a_H1) falls below about 0.07,
-  which H1 reaches only for inputs below about 0.29: that sets the off-threshold. At input 0 the
-  drive of H2 lies just below its lower fold, so H2 creeps down past the vanished "on" fixed
-  point for several ticks: that is the prolongation of the output.
+- H1 (W_in = 5, W_11 = 4.5, Theta_1 = -4.3) is a weakly bistable latch on the input: folds at
+  x = 0.421 (on) and 0.399 (off). A step to 1 saturates it in two ticks; after a one-tick spike
+  to 1 (sigma(a_H1) = 0.68 for that tick) it falls straight back, its input being gone.
+- H2 (W_21 = 2, W_22 = 6, Theta_2 = -3.6) is a strongly bistable latch on sigma(a_H1): it switches
+  on when sigma(a_H1) > 0.51 (only H1's "on" state does that) and off only when
+  sigma(a_H1) < 0.092, which H1's "off" state reaches for inputs below 0.32: that is the
+  off-threshold, well above the noise floor. The small W_21 makes H2 integrate H1 over a few
+  ticks: a one- or two-tick pulse of H1 lifts sigma(a_H2) to 0.12 / 0.29 only, and the small
+  excursions of H1 caused by noise hardly move it.
+- Prolongation: at input 0 the drive of H2 (-3.57) lies just below its upper fold (-3.42), so after
+  the input drops H2 creeps past the vanished "on" state for several ticks before it falls.
 - O (theta_O = 0.5) turns the H2 output into a clean 0 / 1.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 #: Input step per tick of the slow ramps used to measure the switching thresholds.
-RAMP_STEP_PER_TICK = 1e-4
+RAMP_STEP_PER_TICK = 1e-5
 #: Ticks the input is held at 1 before measuring the off-ramp and the prolongation ("a long time").
 HOLD_ON_TICKS = 200
 #: Give up waiting for a switch after this many ticks (the measured value is then inf).
@@ -55,7 +62,7 @@ def _sigmoid(activation: float) -> float:
 
 
 def _require_finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
@@ -69,17 +76,17 @@ class HysteresisWeights:
     Field names are the ROS parameter names ``weights.<field>``.
     """
 
-    input_to_h1: float = 4.0
+    input_to_h1: float = 5.0
     """W_in: input unit -> H1. Must be > 0 (the sensor excites the network)."""
-    h1_self: float = 5.0
+    h1_self: float = 4.5
     """W_11: H1 self-connection. Must be >= 0; above 4 it makes H1 bistable (hysteresis)."""
-    h1_bias: float = -4.1
+    h1_bias: float = -4.3
     """Theta_1: bias of H1; sets where H1 switches on."""
-    h1_to_h2: float = 4.0
+    h1_to_h2: float = 2.0
     """W_21: H1 -> H2. Must be > 0."""
     h2_self: float = 6.0
     """W_22: H2 self-connection. Must be >= 0; sets the hysteresis and the prolongation."""
-    h2_bias: float = -3.7
+    h2_bias: float = -3.6
     """Theta_2: bias of H2; sets the off-threshold and the prolongation."""
     output_threshold: float = 0.5
     """theta_O: O outputs 1 when sigma(a_H2) >= theta_O. Must lie strictly between 0 and 1."""

@@ -68,7 +68,9 @@ class PreprocessNode(Node):
         for sensor in SENSORS:
             low, high = values[f"{sensor}.raw_min"], values[f"{sensor}.raw_max"]
             if high <= low:
-                raise ValueError(f"{sensor}.raw_max ({high}) must be above {sensor}.raw_min ({low})")
+                raise ValueError(
+                    f"{sensor}.raw_max ({high}) must be above {sensor}.raw_min ({low})"
+                )
             ranges[sensor] = (low, high)
         if ranges == self._ranges and weights == self._weights:
             return

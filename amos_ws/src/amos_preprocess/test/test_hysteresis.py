@@ -7,9 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
-
 from amos_preprocess.hysteresis import (
     DEFAULT_WEIGHTS,
     HysteresisNetwork,
@@ -19,6 +16,8 @@ from amos_preprocess.hysteresis import (
     normalise,
     simulate,
 )
+from hypothesis import given
+from hypothesis import strategies as st
 
 TICK_RATE_HZ = 14.0
 
@@ -31,23 +30,24 @@ def characteristics() -> dict[str, float]:
 def test_default_weights_have_the_documented_characteristics(
     characteristics: dict[str, float],
 ) -> None:
-    assert characteristics["on_threshold"] == pytest.approx(0.4429, abs=0.002)
-    assert characteristics["off_threshold"] == pytest.approx(0.2872, abs=0.002)
-    assert characteristics["step_on_delay_ticks"] == 3
-    assert characteristics["prolongation_ticks"] == 12
-    assert characteristics["prolongation_s"] == pytest.approx(12 / 14, abs=1e-9)
-    assert characteristics["step_on_delay_s"] == pytest.approx(3 / 14, abs=1e-9)
+    assert characteristics["on_threshold"] == pytest.approx(0.4226, abs=0.002)
+    assert characteristics["off_threshold"] == pytest.approx(0.3185, abs=0.002)
+    assert characteristics["hysteresis_width"] == pytest.approx(0.1041, abs=0.004)
+    assert characteristics["step_on_delay_ticks"] == 4
+    assert characteristics["step_on_delay_s"] == pytest.approx(4 / 14, abs=1e-9)
+    assert characteristics["prolongation_ticks"] == 13
+    assert characteristics["prolongation_s"] == pytest.approx(13 / 14, abs=1e-9)
 
 
 def test_on_threshold_lies_above_off_threshold(characteristics: dict[str, float]) -> None:
-    assert characteristics["on_threshold"] > characteristics["off_threshold"] + 0.1
+    assert characteristics["on_threshold"] > characteristics["off_threshold"] + 0.05
     assert characteristics["hysteresis_width"] == pytest.approx(
         characteristics["on_threshold"] - characteristics["off_threshold"]
     )
 
 
 def test_off_threshold_lies_above_the_noise_floor(characteristics: dict[str, float]) -> None:
-    assert characteristics["off_threshold"] > 0.25
+    assert characteristics["off_threshold"] > 0.3
 
 
 def test_step_switches_output_on_within_two_to_four_ticks(
@@ -81,8 +81,13 @@ def test_one_tick_spike_does_not_switch_output_on() -> None:
     assert outputs.max() == 0.0
 
 
-def test_one_tick_spike_on_top_of_noise_does_not_switch_output_on() -> None:
-    inputs = noisy_input(np.random.default_rng(7), ticks=2_000)
+def test_two_tick_pulse_does_not_switch_output_on() -> None:
+    outputs = simulate(DEFAULT_WEIGHTS, [1.0, 1.0] + [0.0] * 100)
+    assert outputs.max() == 0.0
+
+
+def test_one_tick_spikes_on_top_of_noise_do_not_switch_output_on() -> None:
+    inputs = noisy_input(np.random.default_rng(7), ticks=20_000)
     inputs[::50] = 1.0
     assert simulate(DEFAULT_WEIGHTS, inputs).max() == 0.0
 
@@ -92,12 +97,12 @@ def test_sustained_input_from_half_scale_switches_output_on(level: float) -> Non
     outputs = simulate(DEFAULT_WEIGHTS, [level] * 30)
     first_on = int(np.argmax(outputs))
     assert outputs[first_on] == 1.0
-    assert first_on <= 10
+    assert first_on <= 12
     assert outputs[first_on:].min() == 1.0
 
 
 def test_sustained_input_below_on_threshold_leaves_output_off() -> None:
-    assert simulate(DEFAULT_WEIGHTS, [0.42] * 2_000).max() == 0.0
+    assert simulate(DEFAULT_WEIGHTS, [0.41] * 2_000).max() == 0.0
 
 
 def test_input_inside_hysteresis_band_keeps_the_previous_output() -> None:
@@ -137,11 +142,12 @@ def test_raw_range_sets_where_the_output_switches_on() -> None:
     raw_min, raw_max = 100.0, 600.0
     network = HysteresisNetwork(raw_min=raw_min, raw_max=raw_max)
     on_threshold = measure_characteristics()["on_threshold"]
-    for raw in np.linspace(raw_min, raw_max, 50_001):
+    switched_at = math.nan
+    for raw in np.linspace(raw_min, raw_max, 100_001):
         if network.step(float(raw)) == 1.0:
+            switched_at = (raw - raw_min) / (raw_max - raw_min)
             break
-    switched_at = (raw - raw_min) / (raw_max - raw_min)
-    assert switched_at == pytest.approx(on_threshold, abs=0.002)
+    assert switched_at == pytest.approx(on_threshold, abs=0.001)
 
 
 @pytest.mark.parametrize(
@@ -248,7 +254,7 @@ def test_unusable_weights_are_refused_with_the_field_name(
 
 def test_weight_that_is_not_a_number_is_refused() -> None:
     weights = dataclasses.replace(DEFAULT_WEIGHTS, h1_bias="-4.1")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="weights.h1_bias"):
+    with pytest.raises(ValueError, match=r"weights\.h1_bias"):
         weights.validate()
 
 

@@ -46,31 +46,46 @@ def _scenario_specs() -> list[ParamSpec]:
     specs = [ParamSpec("scenario.enabled", True, "run the predator scenario", read_only=True)]
     for field in fields(ScenarioConfig):
         value = getattr(defaults, field.name)
-        if isinstance(value, tuple):
-            continue
         specs.append(
-            ParamSpec(f"scenario.{field.name}", value, f"predator scenario: {field.name}", read_only=True)
+            ParamSpec(
+                f"scenario.{field.name}",
+                tuple(float(v) for v in value) if isinstance(value, tuple) else value,
+                f"predator scenario: {field.name}",
+                read_only=True,
+            )
         )
-    specs.append(
-        ParamSpec(
-            "scenario.tone_hz",
-            float(defaults.tones_hz[0]),
-            "tone of every attack (use the YAML list scenario.tones_hz in code for per-attack tones)",
-            unit="Hz",
-            minimum=1.0,
-            read_only=True,
-        )
-    )
     return specs
 
 
 PARAMETERS = [
     ParamSpec("mode", "realtime", "how the tick is driven", choices=MODES, read_only=True),
-    ParamSpec("rate_hz", TICK_RATE_HZ, "control tick rate", unit="Hz", minimum=0.5, maximum=200.0, read_only=True),
-    ParamSpec("physics_hz", 240.0, "physics step rate", unit="Hz", minimum=60.0, maximum=2000.0, read_only=True),
+    ParamSpec(
+        "rate_hz",
+        TICK_RATE_HZ,
+        "control tick rate",
+        unit="Hz",
+        minimum=0.5,
+        maximum=200.0,
+        read_only=True,
+    ),
+    ParamSpec(
+        "physics_hz",
+        240.0,
+        "physics step rate",
+        unit="Hz",
+        minimum=60.0,
+        maximum=2000.0,
+        read_only=True,
+    ),
     ParamSpec("gui", False, "open the PyBullet GUI (needs a display)", read_only=True),
     ParamSpec("seed", 0, "seed of the sensor noise and the scenario", minimum=0, read_only=True),
-    ParamSpec("lockstep_timeout_s", 2.0, "lockstep: wall time to wait for a command", unit="s", minimum=0.01),
+    ParamSpec(
+        "lockstep_timeout_s",
+        2.0,
+        "lockstep: wall time to wait for a command",
+        unit="s",
+        minimum=0.01,
+    ),
     ParamSpec(
         "command_timeout_s",
         0.5,
@@ -78,9 +93,7 @@ PARAMETERS = [
         unit="s",
         minimum=0.05,
     ),
-    ParamSpec(
-        "stop_when_finished", True, "stop ticking once the predator scenario has finished"
-    ),
+    ParamSpec("stop_when_finished", True, "stop ticking once the predator scenario has finished"),
     ParamSpec(
         "lockstep_wait_for_controller",
         True,
@@ -98,7 +111,9 @@ class SimBridgeNode(Node):
         self.params = ValidatedParameters(self, PARAMETERS)
         scenario = self._scenario_config()
         config = SimConfig(rate_hz=self.params["rate_hz"], physics_hz=self.params["physics_hz"])
-        self.sim = AmosSimulation(config, scenario, seed=self.params["seed"], gui=self.params["gui"])
+        self.sim = AmosSimulation(
+            config, scenario, seed=self.params["seed"], gui=self.params["gui"]
+        )
         self._period = 1.0 / self.params["rate_hz"]
         self._joint_index = {name: i for i, name in enumerate(JOINT_NAMES)}
         self._command = self.sim.standing_posture()
@@ -134,11 +149,7 @@ class SimBridgeNode(Node):
     def _scenario_config(self) -> ScenarioConfig | None:
         if not self.params["scenario.enabled"]:
             return None
-        values: dict[str, Any] = {}
-        for field in fields(ScenarioConfig):
-            if f"scenario.{field.name}" in self.params.values:
-                values[field.name] = self.params[f"scenario.{field.name}"]
-        values["tones_hz"] = (self.params["scenario.tone_hz"],)
+        values = {f.name: self.params[f"scenario.{f.name}"] for f in fields(ScenarioConfig)}
         config = replace(ScenarioConfig(), **values)
         config.validate()
         return config
@@ -158,9 +169,7 @@ class SimBridgeNode(Node):
 
     def _validated_command(self, message: JointState) -> np.ndarray | None:
         if len(message.name) != len(message.position):
-            return self._refuse(
-                f"{len(message.name)} names but {len(message.position)} positions"
-            )
+            return self._refuse(f"{len(message.name)} names but {len(message.position)} positions")
         unknown = [n for n in message.name if n not in self._joint_index]
         if unknown:
             return self._refuse(f"unknown joint names {unknown[:5]}")
@@ -283,7 +292,10 @@ class SimBridgeNode(Node):
         scenario = Float32MultiArray()
         scenario.layout.dim = [
             MultiArrayDimension(
-                label="scenario:" + " ".join(SCENARIO_FIELDS) + " phases:" + ",".join(SCENARIO_PHASES),
+                label="scenario:"
+                + " ".join(SCENARIO_FIELDS)
+                + " phases:"
+                + ",".join(SCENARIO_PHASES),
                 size=len(SCENARIO_FIELDS),
                 stride=len(SCENARIO_FIELDS),
             )
@@ -306,7 +318,7 @@ class SimBridgeNode(Node):
 
 def _stamp(seconds: float) -> Time:
     whole = int(seconds)
-    return Time(sec=whole, nanosec=int(round((seconds - whole) * 1e9)) % 1_000_000_000)
+    return Time(sec=whole, nanosec=round((seconds - whole) * 1e9) % 1_000_000_000)
 
 
 def main(args: list[str] | None = None) -> int:

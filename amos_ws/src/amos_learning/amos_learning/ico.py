@@ -1,0 +1,147 @@
+"""ICO (input correlation) learning: the learner neuron of AMOS (model.md section 2).
+
+Inputs, one sample per control tick:
+
+- u0 = US, the preprocessed IR7 signal (the reflex, later input), with the fixed weight rho0;
+- u1 = CS, the preprocessed AW signal (the predictive, earlier input), with the plastic weight rho1.
+
+The learner neuron is linear,
+
+    v = rho0 * u0 + rho1 * u1,
+
+and rho1 follows the differential Hebbian rule
+
+    d rho1 / dt = mu * u1 * d u0 / dt,   applied only when d u0 / dt > 0.
+
+In discrete time with the one-step difference du0(t) = u0(t) - u0(t-1), one tick of
+
+    rho1(t) = rho1(t-1) + mu * u1(t) * du0(t)   if du0(t) > 0, else rho1(t) = rho1(t-1),
+    v(t)    = rho0 * u0(t) + rho1(t) * u1(t),
+
+so a US onset (0 -> 1 in one tick) while the CS is on adds exactly mu to rho1 (0.35 per paired
+attack with the paper's mu), and rho1 never decreases. Within a tick rho1 is updated first and v is
+computed with the new rho1: the attack that teaches the weight already uses it. The US "before the
+first sample" is taken as 0, so a US that is already on at the first sample counts as an onset.
+
+Inputs are the binary outputs of the preprocessing, but any value in [0, 1] is accepted; values
+outside [0, 1] are refused, because a negative u1 or a US above 1 would let rho1 shrink or jump.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+
+def _finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _unit_interval(name: str, value: object) -> float:
+    number = _finite(name, value)
+    if not 0.0 <= number <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1], got {number}")
+    return number
+
+
+class IcoLearner:
+    """The learner neuron with its plastic synapse rho1.
+
+    State: ``rho1``, the previous US sample ``previous_u0`` (starts at 0) and the last output ``v``
+    (starts at 0). ``learning_enabled`` False freezes rho1; v is still computed.
+    """
+
+    def __init__(
+        self,
+        mu: float = 0.35,
+        rho0: float = 1.0,
+        rho1: float = 0.0,
+        learning_enabled: bool = True,
+    ) -> None:
+        self._mu = 0.0
+        self._rho0 = 0.0
+        self._rho1 = 0.0
+        self._learning_enabled = True
+        self.mu = mu
+        self.rho0 = rho0
+        self.rho1 = rho1
+        self.learning_enabled = learning_enabled
+        self._previous_u0 = 0.0
+        self._v = 0.0
+
+    @property
+    def mu(self) -> float:
+        """Learning rate mu (>= 0): the change of rho1 per paired US onset."""
+        return self._mu
+
+    @mu.setter
+    def mu(self, value: float) -> None:
+        number = _finite("mu", value)
+        if number < 0.0:
+            raise ValueError(f"mu must be >= 0 (a negative rate would unlearn), got {number}")
+        self._mu = number
+
+    @property
+    def rho0(self) -> float:
+        """Fixed weight of the reflex input u0 (1.0 in the paper)."""
+        return self._rho0
+
+    @rho0.setter
+    def rho0(self, value: float) -> None:
+        self._rho0 = _finite("rho0", value)
+
+    @property
+    def rho1(self) -> float:
+        """Plastic weight of the predictive input u1."""
+        return self._rho1
+
+    @rho1.setter
+    def rho1(self, value: float) -> None:
+        self._rho1 = _finite("rho1", value)
+
+    @property
+    def learning_enabled(self) -> bool:
+        """Whether ``step`` may change rho1."""
+        return self._learning_enabled
+
+    @learning_enabled.setter
+    def learning_enabled(self, value: bool) -> None:
+        if not isinstance(value, bool):
+            raise ValueError(f"learning_enabled must be True or False, got {value!r}")
+        self._learning_enabled = value
+
+    @property
+    def v(self) -> float:
+        """Output of the last ``step``: v = rho0 * u0 + rho1 * u1 (0 before the first step)."""
+        return self._v
+
+    @property
+    def previous_u0(self) -> float:
+        """The US sample of the last ``step`` (0 before the first step)."""
+        return self._previous_u0
+
+    def step(self, u0: float, u1: float, learn: bool = True) -> float:
+        """Take one tick's US (u0) and CS (u1), both in [0, 1]; learn; return v.
+
+        ``learn=False`` takes the sample without learning from it: the first sample after a
+        restart has no previous one, and a US already on then began before the restart.
+        Raises ValueError for a non-finite or out-of-range input, leaving the state unchanged.
+        """
+        us = _unit_interval("u0 (US)", u0)
+        cs = _unit_interval("u1 (CS)", u1)
+        du0 = us - self._previous_u0
+        if learn and self._learning_enabled and du0 > 0.0:
+            self._rho1 += self._mu * cs * du0
+        self._previous_u0 = us
+        self._v = self._rho0 * us + self._rho1 * cs
+        return self._v
+
+    def reset(self, rho1: float) -> None:
+        """Set rho1 (a learning reset, or restoring a stored weight).
+
+        The previous US sample is kept, so a US that is on now is not taken as a new onset;
+        ``v`` keeps its value until the next ``step``.
+        """
+        self.rho1 = rho1
