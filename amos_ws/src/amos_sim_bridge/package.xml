@@ -17,6 +17,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
 
+  <test_depend>amos_cpg</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

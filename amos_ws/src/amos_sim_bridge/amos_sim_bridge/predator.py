@@ -40,8 +40,8 @@ class ScenarioConfig:
     attacks: int = 6
     #: Tone of each attack, cycled when shorter than ``attacks``.
     tones_hz: tuple[float, ...] = (300.0,)
-    start_distance_m: float = 1.2
-    approach_speed_m_s: float = 0.12
+    start_distance_m: float = 1.0
+    approach_speed_m_s: float = 0.14
     give_up_after_s: float = 2.5
     max_attack_s: float = 40.0
     pause_s: float = 4.0
@@ -66,7 +66,9 @@ class ScenarioConfig:
         if self.attacks < 0:
             raise ValueError(f"scenario: attacks must be >= 0, got {self.attacks}")
         if len(self.tones_hz) == 0 or any(not t > 0 for t in self.tones_hz):
-            raise ValueError(f"scenario: tones_hz must be positive frequencies, got {self.tones_hz}")
+            raise ValueError(
+                f"scenario: tones_hz must be positive frequencies, got {self.tones_hz}"
+            )
         positive = (
             "start_distance_m",
             "approach_speed_m_s",
@@ -276,7 +278,11 @@ class Predator:
         if length < 1e-9:
             return
         surface = float(np.linalg.norm(self._pivot - tip)) - config.speaker_radius_m
-        speed = config.retreat_speed_m_s if surface < config.stop_distance_m else config.approach_speed_m_s
+        speed = (
+            config.retreat_speed_m_s
+            if surface < config.stop_distance_m
+            else config.approach_speed_m_s
+        )
         step = min(length, speed * self._tick_s)
         self._move_pivot(self._pivot + offset / length * step)
 

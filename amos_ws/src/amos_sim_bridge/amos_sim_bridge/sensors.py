@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from amos_common.names import SENSOR_LABELS
 
-from amos_sim_bridge.robot_model import BASE_LINK, REAR_LINK, TAIL_TIP_LINK, ROBOT
+from amos_sim_bridge.robot_model import BASE_LINK, REAR_LINK, ROBOT, TAIL_TIP_LINK
 
 SENSOR_INDEX: dict[str, int] = {label: i for i, label in enumerate(SENSOR_LABELS)}
 FOOT_CONTACT_LABELS: tuple[str, ...] = tuple(f"FC{i}" for i in range(1, 7))
@@ -214,7 +214,9 @@ class RayCaster:
         missed = [i for i, hit in enumerate(hits) if hit[0] < 0]
         if missed:
             back = self.client.rayTestBatch(
-                ends[missed].tolist(), starts[missed].tolist(), collisionFilterMask=RAY_COLLISION_MASK
+                ends[missed].tolist(),
+                starts[missed].tolist(),
+                collisionFilterMask=RAY_COLLISION_MASK,
             )
             for i, hit in zip(missed, back):
                 # Nothing forward, but a surface crossed backwards: the start is inside it.

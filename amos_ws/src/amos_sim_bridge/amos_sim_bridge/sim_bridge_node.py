@@ -73,7 +73,7 @@ PARAMETERS = [
         240.0,
         "physics step rate",
         unit="Hz",
-        minimum=60.0,
+        minimum=200.0,
         maximum=2000.0,
         read_only=True,
     ),
@@ -94,6 +94,14 @@ PARAMETERS = [
         minimum=0.05,
     ),
     ParamSpec("stop_when_finished", True, "stop ticking once the predator scenario has finished"),
+    ParamSpec(
+        "lockstep_min_subscribers",
+        1,
+        "lockstep: before the first tick, wait for this many subscribers of the sensors "
+        "(e.g. 2 = the preprocessing and a recorder)",
+        minimum=1,
+        read_only=True,
+    ),
     ParamSpec(
         "lockstep_wait_for_controller",
         True,
@@ -213,6 +221,8 @@ class SimBridgeNode(Node):
     def _graph_ready(self) -> bool:
         """Lockstep start: every hop of the controller chain has a publisher and a subscriber."""
         if self.count_publishers(Topics.JOINT_COMMANDS) == 0:
+            return False
+        if self.count_subscribers(Topics.IR7) < self.params["lockstep_min_subscribers"]:
             return False
         if not self.params["lockstep_wait_for_controller"]:
             return True

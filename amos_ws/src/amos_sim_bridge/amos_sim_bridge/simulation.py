@@ -1,0 +1,573 @@
+"""PyBullet simulation of AMOS, its 20 sensors and the predator scenario (no ROS).
+
+One :class:`AmosSimulation` owns one PyBullet client (DIRECT by default). A control tick is
+``substeps = round(physics_hz / rate_hz)`` physics steps of ``1 / (rate_hz * substeps)`` s each, so
+that a tick lasts exactly ``1 / rate_hz`` of simulated time (17 steps of 1/238 s at 14 Hz).
+Each physics step the simulation applies the tibia spring-dampers; once per tick it holds the
+servo targets (POSITION_CONTROL with explicit torques and a speed limit), updates the predator
+and samples the sensors at the end of the tick.
+
+PyBullet prints a banner at import and messages at connect and load; they are captured, not
+printed, and kept in :data:`PYBULLET_BANNER` and ``AmosSimulation.pybullet_output`` so that a
+caller (the ROS node) can route them to its log. Messages printed later (while stepping) are
+not captured.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from amos_common.names import JOINT_NAMES, SENSOR_LABELS, TICK_RATE_HZ
+
+from amos_sim_bridge.predator import Predator, ScenarioConfig, ScenarioStatus
+from amos_sim_bridge.robot_model import (
+    BASE_LINK,
+    LEGS,
+    ROBOT,
+    SPRING_JOINT_NAMES,
+    TAIL_TIP_LINK,
+    URDF_PATH,
+    foot_link,
+)
+from amos_sim_bridge.sensors import (
+    ROBOT_COLLISION_GROUP,
+    SENSOR_INDEX,
+    RayCaster,
+    SensorReading,
+    aw_response,
+    ir_reading,
+    ldr_reading,
+    light_mounts,
+    ray_mounts,
+)
+
+__all__ = [
+    "PYBULLET_BANNER",
+    "AmosSimulation",
+    "ScenarioConfig",
+    "ScenarioStatus",
+    "SensorReading",
+    "SimConfig",
+    "captured_c_output",
+]
+
+
+@dataclass
+class CapturedOutput:
+    """What the C library wrote to stdout and stderr inside :func:`captured_c_output`."""
+
+    text: str = ""
+
+
+@contextlib.contextmanager
+def captured_c_output() -> Iterator[CapturedOutput]:
+    """Redirect file descriptors 1 and 2 (C-level stdout/stderr) into a buffer."""
+    captured = CapturedOutput()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    libc = ctypes.CDLL(None)
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            yield captured
+        finally:
+            libc.fflush(None)
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            sink.seek(0)
+            captured.text = sink.read().decode("utf-8", errors="replace")
+
+
+with captured_c_output() as _import_output:
+    import pybullet
+    from pybullet_utils import bullet_client
+
+#: What ``import pybullet`` printed (its build banner), captured.
+PYBULLET_BANNER = _import_output.text
+
+#: Ground friction coefficient default (Bullet multiplies it with the foot's).
+GROUND_FRICTION = 1.0
+#: The robot is dropped from this far above its standing height.
+SPAWN_CLEARANCE_M = 0.003
+#: The explicit tibia spring on its leaf link of mass m stays stable at time step dt while
+#: k dt^2 / m is small (measured: fine at 1.3, i.e. 200 Hz physics; explodes at 2.1, 160 Hz).
+MAX_SPRING_STIFFNESS_NUMBER = 1.4
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulation, servo and sensor settings (the robot itself is ``robot_model.ROBOT``)."""
+
+    rate_hz: float = TICK_RATE_HZ
+    physics_hz: float = 240.0
+    #: Bullet's constraint-solver iterations per physics step (its default 50 costs about 1.5x
+    #: the time for the same gait; docs/simulation.md).
+    solver_iterations: int = 20
+    gravity_m_s2: float = 9.81
+    # Servos: POSITION_CONTROL, targets held between ticks.
+    servo_speed_limit_rad_s: float = ROBOT.servo_speed_rad_s
+    #: Position gain as a rate: the servo's velocity demand is bandwidth * position error.
+    servo_bandwidth_1_s: float = 30.0
+    servo_velocity_gain: float = 1.0
+    #: Multiplies every servo's maximum torque from the URDF.
+    servo_torque_scale: float = 1.0
+    ground_friction: float = GROUND_FRICTION
+    # Where the robot starts (its front part), on the ground plane.
+    start_x_m: float = 0.0
+    start_y_m: float = 0.0
+    start_yaw_rad: float = 0.0
+    # Sensors.
+    #: Foot contact reading 1 at this normal force (N) and above.
+    fc_full_scale_n: float = 10.0
+    ir_noise_std: float = 0.01
+    lamp_position: tuple[float, float, float] = (2.0, 0.0, 0.5)
+    #: 0 turns the lamp off.
+    lamp_intensity: float = 1.0
+    ldr_distance_scale_m: float = 1.0
+    aw_centre_hz: float = 300.0
+    aw_bandwidth_octaves: float = 0.8
+    aw_distance_scale_m: float = 2.5
+    aw_noise_std: float = 0.03
+    current_per_torque_a_nm: float = 0.5
+
+    @property
+    def substeps(self) -> int:
+        return max(1, round(self.physics_hz / self.rate_hz))
+
+    def validate(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            values = value if isinstance(value, tuple) else (value,)
+            if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+                raise ValueError(f"sim config: {f.name} must be finite numbers, got {value!r}")
+        positive = (
+            "rate_hz",
+            "physics_hz",
+            "solver_iterations",
+            "servo_speed_limit_rad_s",
+            "servo_bandwidth_1_s",
+            "servo_torque_scale",
+            "fc_full_scale_n",
+            "ldr_distance_scale_m",
+            "aw_centre_hz",
+            "aw_bandwidth_octaves",
+            "aw_distance_scale_m",
+        )
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"sim config: {name} must be > 0, got {getattr(self, name)}")
+        for name in (
+            "gravity_m_s2",
+            "servo_velocity_gain",
+            "ground_friction",
+            "ir_noise_std",
+            "lamp_intensity",
+            "aw_noise_std",
+            "current_per_torque_a_nm",
+        ):
+            if getattr(self, name) < 0:
+                raise ValueError(f"sim config: {name} must be >= 0, got {getattr(self, name)}")
+        if self.physics_hz < self.rate_hz:
+            raise ValueError(
+                f"sim config: physics_hz ({self.physics_hz}) must be at least "
+                f"rate_hz ({self.rate_hz})"
+            )
+        if len(self.lamp_position) != 3:
+            raise ValueError(
+                f"sim config: lamp_position must be (x, y, z), got {self.lamp_position}"
+            )
+        dt = 1.0 / (self.rate_hz * self.substeps)
+        stiffness = ROBOT.spring_stiffness_n_m * dt * dt / ROBOT.foot_mass_kg
+        if stiffness > MAX_SPRING_STIFFNESS_NUMBER:
+            raise ValueError(
+                f"sim config: physics_hz {self.physics_hz} is too low for the tibia springs "
+                f"(k dt^2/m = {stiffness:.2f} > {MAX_SPRING_STIFFNESS_NUMBER}); raise physics_hz"
+            )
+
+
+def _rotation(quaternion: tuple[float, ...] | list[float]) -> np.ndarray:
+    """3x3 rotation matrix (body to world) of an xyzw quaternion."""
+    x, y, z, w = quaternion
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+class AmosSimulation:
+    """The AMOS hexapod on a ground plane, with an optional predator (see predator.py)."""
+
+    def __init__(
+        self,
+        config: SimConfig = SimConfig(),
+        scenario: ScenarioConfig | None = ScenarioConfig(),
+        seed: int = 0,
+        gui: bool = False,
+    ) -> None:
+        config.validate()
+        if scenario is not None:
+            scenario.validate()
+        if not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        self.config = config
+        self.scenario_config = scenario
+        self.seed = int(seed)
+        self.substeps = config.substeps
+        self.tick_s = 1.0 / config.rate_hz
+        self.physics_dt = self.tick_s / self.substeps
+        self.tick = 0
+        self.time = 0.0
+        self._rng = np.random.default_rng(self.seed)
+        self._client: Any = None
+
+        with captured_c_output() as output:
+            mode = pybullet.GUI if gui else pybullet.DIRECT
+            client = bullet_client.BulletClient(connection_mode=mode)
+            self._client = client
+            client.setPhysicsEngineParameter(
+                fixedTimeStep=self.physics_dt,
+                numSubSteps=1,
+                numSolverIterations=int(config.solver_iterations),
+                deterministicOverlappingPairs=1,
+            )
+            client.setGravity(0.0, 0.0, -config.gravity_m_s2)
+            plane = client.createCollisionShape(client.GEOM_PLANE)
+            self.ground = client.createMultiBody(0.0, plane)
+            client.changeDynamics(self.ground, -1, lateralFriction=config.ground_friction)
+            yaw = config.start_yaw_rad
+            self.robot = client.loadURDF(
+                str(URDF_PATH),
+                basePosition=[
+                    config.start_x_m,
+                    config.start_y_m,
+                    ROBOT.standing_height_m + SPAWN_CLEARANCE_M,
+                ],
+                baseOrientation=[0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)],
+                flags=client.URDF_USE_INERTIA_FROM_FILE,
+            )
+        self.pybullet_output = PYBULLET_BANNER + output.text
+
+        joints: dict[str, int] = {}
+        links: dict[str, int] = {BASE_LINK: -1}
+        lower, upper, torque = {}, {}, {}
+        for index in range(client.getNumJoints(self.robot)):
+            info = client.getJointInfo(self.robot, index)
+            name = info[1].decode()
+            joints[name] = index
+            links[info[12].decode()] = index
+            lower[name], upper[name], torque[name] = info[8], info[9], info[10]
+        missing = [n for n in JOINT_NAMES + SPRING_JOINT_NAMES if n not in joints]
+        if missing:
+            raise ValueError(f"{URDF_PATH} lacks joints {', '.join(missing)}; regenerate it")
+        self._servo = [joints[n] for n in JOINT_NAMES]
+        self._spring = [joints[n] for n in SPRING_JOINT_NAMES]
+        self._lower = np.array([lower[n] for n in JOINT_NAMES])
+        self._upper = np.array([upper[n] for n in JOINT_NAMES])
+        self._torque = np.array([torque[n] for n in JOINT_NAMES]) * config.servo_torque_scale
+        self._feet = [links[foot_link(leg)] for leg in LEGS]
+        self._foot_slot = {link: i for i, link in enumerate(self._feet)}
+        self._foot_below_com = ROBOT.foot_centre_below_com_m
+        self._links = links
+        self._position_gain = config.servo_bandwidth_1_s * self.physics_dt
+        self._k = ROBOT.spring_stiffness_n_m
+        self._c = ROBOT.spring_damping_n_s_m
+        self._spring_zeros = [0.0] * len(self._spring)
+        # Bound once: the per-physics-step calls skip the client wrapper's lookup.
+        cid = client._client
+        self._get_joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
+        self._set_motors = functools.partial(
+            pybullet.setJointMotorControlArray, physicsClientId=cid
+        )
+        self._step = functools.partial(pybullet.stepSimulation, physicsClientId=cid)
+        self._set_motor = functools.partial(pybullet.setJointMotorControl2, physicsClientId=cid)
+
+        for link in links.values():
+            client.setCollisionFilterGroupMask(self.robot, link, ROBOT_COLLISION_GROUP, 0xFFFF)
+        for link in self._feet:
+            # Friction anchors keep a loaded foot where it is: without them a standing robot
+            # creeps (about 1 mm/s) through Bullet's soft friction constraints.
+            client.changeDynamics(self.robot, link, frictionAnchor=1)
+        for index in self._servo + self._spring:
+            client.resetJointState(self.robot, index, 0.0, 0.0)
+        client.setJointMotorControlArray(
+            self.robot,
+            self._spring,
+            client.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(self._spring),
+            forces=[0.0] * len(self._spring),
+        )
+
+        self._mounts = ray_mounts()
+        self._rays = RayCaster(client, np.array([m.range_m for m in self._mounts]))
+        self._mount_links = [links[m.link] for m in self._mounts]
+        self._lights = light_mounts()
+        self._lamp = np.asarray(config.lamp_position, dtype=float)
+
+        self._command = self.standing_posture()
+        self.apply_command(self._command)
+        self._update_kinematics()
+        self.predator: Predator | None = None
+        if scenario is not None:
+            self.predator = Predator(client, scenario, self._tail_tip, self._heading(), self.tick_s)
+        self._sample()
+
+    # --- commands and stepping -----------------------------------------------------------
+
+    def standing_posture(self) -> np.ndarray:
+        """The safe posture (all zeros: standing), in ``JOINT_NAMES`` order."""
+        return np.zeros(len(JOINT_NAMES))
+
+    def apply_command(self, positions: np.ndarray) -> None:
+        """Servo targets (rad, ``JOINT_NAMES`` order), held until the next command; clipped to
+        the joint limits."""
+        targets = np.asarray(positions, dtype=float)
+        if targets.shape != (len(JOINT_NAMES),):
+            raise ValueError(
+                f"apply_command needs {len(JOINT_NAMES)} positions in JOINT_NAMES order, "
+                f"got shape {targets.shape}"
+            )
+        if not np.all(np.isfinite(targets)):
+            raise ValueError(f"apply_command: positions must be finite, got {targets}")
+        targets = np.clip(targets, self._lower, self._upper)
+        self._command = targets
+        control = self._set_motor
+        for index, target, torque in zip(self._servo, targets, self._torque):
+            control(
+                self.robot,
+                index,
+                pybullet.POSITION_CONTROL,
+                targetPosition=float(target),
+                targetVelocity=0.0,
+                force=float(torque),
+                maxVelocity=self.config.servo_speed_limit_rad_s,
+                positionGain=self._position_gain,
+                velocityGain=self.config.servo_velocity_gain,
+            )
+
+    def step(self) -> None:
+        """One control tick: the physics substeps, the scenario, then the sensors."""
+        robot, springs, zeros = self.robot, self._spring, self._spring_zeros
+        get_states, set_motors, step = self._get_joint_states, self._set_motors, self._step
+        k, c = self._k, self._c
+        for _ in range(self.substeps):
+            # The tibia spring-dampers: the spring force -k x as a joint force; the damper as the
+            # joint's velocity motor (target 0) capped at c |v|, which Bullet solves implicitly,
+            # so that it never overshoots (an explicit -c v on the light foot would go unstable).
+            states = get_states(robot, springs)
+            set_motors(
+                robot,
+                springs,
+                pybullet.VELOCITY_CONTROL,
+                targetVelocities=zeros,
+                forces=[c * abs(s[1]) for s in states],
+            )
+            set_motors(robot, springs, pybullet.TORQUE_CONTROL, forces=[-k * s[0] for s in states])
+            step()
+        self.tick += 1
+        self.time = self.tick * self.tick_s
+        self._update_kinematics()
+        if self.predator is not None:
+            self.predator.update(self.time, self._tail_tip, self._heading())
+        self._sample()
+
+    # --- state ---------------------------------------------------------------------------
+
+    def _update_kinematics(self) -> None:
+        client = self._client
+        position, orientation = client.getBasePositionAndOrientation(self.robot)
+        self._base_position = np.asarray(position, dtype=float)
+        self._base_orientation = np.asarray(orientation, dtype=float)
+        self._base_rotation = _rotation(orientation)
+        tip = client.getLinkState(
+            self.robot, self._links[TAIL_TIP_LINK], computeForwardKinematics=1
+        )
+        self._tail_tip = np.asarray(tip[4], dtype=float)
+
+    def _heading(self) -> np.ndarray:
+        """The front part's forward axis, in the world frame."""
+        return self._base_rotation[:, 0]
+
+    def _sample(self) -> None:
+        client = self._client
+        config = self.config
+        states = client.getJointStates(self.robot, self._servo)
+        self._joint_position = np.array([s[0] for s in states])
+        self._joint_velocity = np.array([s[1] for s in states])
+        self._joint_effort = np.array([s[3] for s in states])
+        linear, angular = client.getBaseVelocity(self.robot)
+        self._linear = np.asarray(linear, dtype=float)
+        self._angular = np.asarray(angular, dtype=float)
+
+        values = np.zeros(len(SENSOR_LABELS))
+        noise = self._rng.normal(size=len(self._mounts) + 1)
+
+        forces = self.foot_contact_forces()
+        values[SENSOR_INDEX["FC1"] : SENSOR_INDEX["FC1"] + len(LEGS)] = np.clip(
+            forces / config.fc_full_scale_n, 0.0, 1.0
+        )
+
+        frames = self._link_frames()
+        starts = np.empty((len(self._mounts), 3))
+        directions = np.empty((len(self._mounts), 3))
+        for i, (mount, link) in enumerate(zip(self._mounts, self._mount_links)):
+            origin, rotation = frames[link]
+            starts[i] = origin + rotation @ np.asarray(mount.position)
+            directions[i] = rotation @ np.asarray(mount.direction)
+        distances = self._rays.distances(starts, directions)
+        readings = ir_reading(distances, self._rays.ranges)
+        readings = np.clip(readings + config.ir_noise_std * noise[: len(self._mounts)], 0.0, 1.0)
+        for mount, value in zip(self._mounts, readings):
+            values[SENSOR_INDEX[mount.label]] = value
+
+        origin, rotation = self._base_position, self._base_rotation
+        for light in self._lights:
+            values[SENSOR_INDEX[light.label]] = ldr_reading(
+                origin + rotation @ np.asarray(light.position),
+                rotation @ np.asarray(light.direction),
+                self._lamp,
+                config.lamp_intensity,
+                config.ldr_distance_scale_m,
+            )
+        values[SENSOR_INDEX["GR"]] = float((rotation.T @ self._angular)[2])
+        values[SENSOR_INDEX["IM"]] = math.asin(float(np.clip(rotation[2, 0], -1.0, 1.0)))
+        values[SENSOR_INDEX["UD"]] = 1.0 if rotation[2, 2] < 0 else 0.0
+        values[SENSOR_INDEX["I"]] = config.current_per_torque_a_nm * float(
+            np.sum(np.abs(self._joint_effort))
+        )
+        sources = self.predator.sound_sources() if self.predator is not None else []
+        values[SENSOR_INDEX["AW"]] = aw_response(
+            self._tail_tip,
+            sources,
+            config.aw_centre_hz,
+            config.aw_bandwidth_octaves,
+            config.aw_distance_scale_m,
+            noise=config.aw_noise_std * noise[-1],
+        )
+        self._reading = SensorReading(
+            values=values,
+            aw=float(values[SENSOR_INDEX["AW"]]),
+            ir7=float(values[SENSOR_INDEX["IR7"]]),
+            time=self.time,
+        )
+
+    def _link_frames(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        frames = {-1: (self._base_position, self._base_rotation)}
+        others = sorted({link for link in self._mount_links if link != -1})
+        states = self._client.getLinkStates(self.robot, others, computeForwardKinematics=1)
+        for link, state in zip(others, states):
+            frames[link] = (np.asarray(state[4], dtype=float), _rotation(state[5]))
+        return frames
+
+    def foot_contact_forces(self) -> np.ndarray:
+        """Normal contact force (N) on each foot (R1 R2 R3 L1 L2 L3), last physics step."""
+        forces = np.zeros(len(LEGS))
+        for contact in self._client.getContactPoints(bodyA=self.robot):
+            slot = self._foot_slot.get(contact[3])
+            if slot is not None:
+                forces[slot] += contact[9]
+        return forces
+
+    def foot_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (6x3, m) of the foot sphere centres and velocities (6x3, m/s) of the
+        spheres' lowest points (where they touch the ground; zero when a foot neither slips nor
+        rolls), R1 R2 R3 L1 L2 L3."""
+        states = self._client.getLinkStates(
+            self.robot, self._feet, computeLinkVelocity=1, computeForwardKinematics=1
+        )
+        centres = np.empty((len(self._feet), 3))
+        velocities = np.empty((len(self._feet), 3))
+        down = np.array([0.0, 0.0, -ROBOT.foot_radius_m])
+        for i, state in enumerate(states):
+            com = np.asarray(state[0])
+            centres[i] = com + _rotation(state[1]) @ np.array([0.0, 0.0, -self._foot_below_com])
+            lever = centres[i] + down - com
+            velocities[i] = np.asarray(state[6]) + np.cross(np.asarray(state[7]), lever)
+        return centres, velocities
+
+    def sensors(self) -> SensorReading:
+        """The 20 readings sampled at the end of the last tick (``SENSOR_LABELS`` order)."""
+        reading = self._reading
+        return SensorReading(reading.values.copy(), reading.aw, reading.ir7, reading.time)
+
+    def joint_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position (rad), velocity (rad/s) and applied torque (N m), ``JOINT_NAMES`` order."""
+        return (
+            self._joint_position.copy(),
+            self._joint_velocity.copy(),
+            self._joint_effort.copy(),
+        )
+
+    def joint_command(self) -> np.ndarray:
+        """The targets (after clipping) the servos are holding."""
+        return self._command.copy()
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper servo limits (rad) from the URDF, ``JOINT_NAMES`` order."""
+        return self._lower.copy(), self._upper.copy()
+
+    def body_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position (m) and xyzw quaternion of the front body part (the base link), world."""
+        return self._base_position.copy(), self._base_orientation.copy()
+
+    def body_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """Linear (m/s) and angular (rad/s) velocity of the front body part, world frame."""
+        return self._linear.copy(), self._angular.copy()
+
+    def tail_tip_position(self) -> np.ndarray:
+        """World position of the tail tip (where IR7 and AW sit)."""
+        return self._tail_tip.copy()
+
+    def predator_distance(self) -> float:
+        """Horizontal distance (m) from the tail tip to the speaker's side surface; inf when
+        there is no predator."""
+        if self.predator is None:
+            return math.inf
+        return self.predator.distance(self._tail_tip)
+
+    def scenario_status(self) -> ScenarioStatus:
+        """The predator scenario's state. Without a predator: "waiting" forever (never
+        finished, so a caller that stops when the scenario finishes keeps running)."""
+        if self.predator is None:
+            return ScenarioStatus(
+                attack=0, phase="waiting", sound_on=False, tone_hz=0.0, finished=False
+            )
+        return self.predator.status(self.time)
+
+    @property
+    def client(self) -> Any:
+        """The PyBullet client (for tools; the simulation owns it)."""
+        return self._client
+
+    def close(self) -> None:
+        if self._client is not None:
+            with contextlib.suppress(Exception):
+                self._client.disconnect()
+            self._client = None
+
+    def __enter__(self) -> AmosSimulation:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()

@@ -1,0 +1,155 @@
+"""The generated URDF: valid XML, the interface's joint names, limits, masses, mirrored axes."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pybullet
+import pytest
+from amos_common.names import JOINT_NAMES, LEG_JOINT_NAMES
+from amos_cpg.motor import JOINT_LIMITS
+from amos_sim_bridge import robot_model
+from amos_sim_bridge.robot_model import (
+    LEGS,
+    ROBOT,
+    SPRING_JOINT_NAMES,
+    TAIL_TIP_LINK,
+    URDF_PATH,
+    RobotTable,
+    foot_link,
+    urdf_text,
+)
+from amos_sim_bridge.simulation import captured_c_output
+
+SERVO_STEP_RAD = 0.3
+
+
+@pytest.fixture(scope="module")
+def urdf() -> ET.Element:
+    return ET.parse(URDF_PATH).getroot()
+
+
+def test_committed_urdf_equals_the_generated_one() -> None:
+    assert URDF_PATH.read_text(encoding="utf-8") == urdf_text(), (
+        "urdf/amos.urdf is stale: run `python -m amos_sim_bridge.robot_model`"
+    )
+
+
+def test_urdf_has_the_interface_joints_plus_the_passive_springs(urdf: ET.Element) -> None:
+    joints = {j.get("name"): j.get("type") for j in urdf.findall("joint")}
+    movable = {name for name, kind in joints.items() if kind != "fixed"}
+    assert movable == set(JOINT_NAMES) | set(SPRING_JOINT_NAMES)
+    assert all(joints[name] == "revolute" for name in JOINT_NAMES)
+    assert all(joints[name] == "prismatic" for name in SPRING_JOINT_NAMES)
+    assert set(LEG_JOINT_NAMES) <= movable
+
+
+def test_every_joint_names_existing_links_and_the_tree_has_one_root(urdf: ET.Element) -> None:
+    links = {link.get("name") for link in urdf.findall("link")}
+    children = [j.find("child").get("link") for j in urdf.findall("joint")]
+    parents = [j.find("parent").get("link") for j in urdf.findall("joint")]
+    assert set(children) | set(parents) <= links
+    assert len(children) == len(set(children))
+    assert links - set(children) == {robot_model.BASE_LINK}
+    assert TAIL_TIP_LINK in links
+    assert {foot_link(leg) for leg in LEGS} <= links
+
+
+def test_servo_limits_come_from_the_controller_table(urdf: ET.Element) -> None:
+    for joint in urdf.findall("joint"):
+        name = joint.get("name")
+        if name not in JOINT_NAMES:
+            continue
+        limit = joint.find("limit")
+        lower, upper = float(limit.get("lower")), float(limit.get("upper"))
+        assert (lower, upper) == pytest.approx(JOINT_LIMITS[name], abs=1e-6)
+        assert lower < 0 < upper, f"{name}: zero (standing) must lie inside the limits"
+        assert float(limit.get("effort")) > 0
+        assert float(limit.get("velocity")) > 0
+
+
+def test_every_link_has_positive_mass_and_inertia(urdf: ET.Element) -> None:
+    total = 0.0
+    for link in urdf.findall("link"):
+        inertial = link.find("inertial")
+        assert inertial is not None, link.get("name")
+        mass = float(inertial.find("mass").get("value"))
+        inertia = inertial.find("inertia")
+        moments = [float(inertia.get(k)) for k in ("ixx", "iyy", "izz")]
+        assert mass > 0 and all(m > 0 for m in moments), link.get("name")
+        # Triangle inequality of principal moments: a physical rigid body.
+        a, b, c = moments
+        assert a + b >= c * 0.999 and b + c >= a * 0.999 and a + c >= b * 0.999
+        total += mass
+    assert 2.0 <= total <= 8.0
+    assert total == pytest.approx(ROBOT.total_mass_kg)
+
+
+def test_feet_collide_as_spheres_with_friction(urdf: ET.Element) -> None:
+    for leg in LEGS:
+        link = urdf.find(f"link[@name='{foot_link(leg)}']")
+        spheres = link.findall("collision/geometry/sphere")
+        assert len(spheres) == 1
+        assert float(spheres[0].get("radius")) == pytest.approx(ROBOT.foot_radius_m)
+        assert float(link.find("contact/lateral_friction").get("value")) > 0.5
+
+
+def test_box_and_cylinder_inertia_formulas() -> None:
+    assert robot_model.box_inertia(12.0, (1.0, 2.0, 3.0)) == pytest.approx((13.0, 10.0, 5.0))
+    ixx, iyy, izz = robot_model.cylinder_inertia(2.0, 0.5, 1.0)
+    assert (ixx, iyy, izz) == pytest.approx((2 * (0.75 + 1) / 12, 2 * (0.75 + 1) / 12, 0.25))
+
+
+def test_robot_table_refuses_a_spring_outside_the_tibia() -> None:
+    with pytest.raises(ValueError, match="spring_from_knee_m"):
+        RobotTable(spring_from_knee_m=0.5).validate()
+    with pytest.raises(ValueError, match="bracket the standing posture"):
+        RobotTable(joint_limits={name: (0.1, 1.0) for name in JOINT_NAMES}).validate()
+
+
+@pytest.fixture(scope="module")
+def hanging_robot():
+    """The robot with its base fixed in the air, for kinematics."""
+    with captured_c_output():
+        client = pybullet.connect(pybullet.DIRECT)
+        robot = pybullet.loadURDF(
+            str(URDF_PATH), useFixedBase=True, physicsClientId=client, basePosition=[0, 0, 1]
+        )
+    index = {}
+    for j in range(pybullet.getNumJoints(robot, physicsClientId=client)):
+        info = pybullet.getJointInfo(robot, j, physicsClientId=client)
+        index[info[1].decode()] = j
+        index[info[12].decode()] = j
+    yield client, robot, index
+    pybullet.disconnect(client)
+
+
+def _foot_in_base(hanging_robot, joint: str, angle: float, leg: str) -> np.ndarray:
+    client, robot, index = hanging_robot
+    for name in JOINT_NAMES:
+        pybullet.resetJointState(robot, index[name], 0.0, physicsClientId=client)
+    pybullet.resetJointState(robot, index[joint], angle, physicsClientId=client)
+    state = pybullet.getLinkState(
+        robot, index[foot_link(leg)], computeForwardKinematics=1, physicsClientId=client
+    )
+    return np.asarray(state[4]) - np.array([0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("leg", LEGS)
+def test_positive_angles_swing_forward_lift_and_extend_on_both_sides(hanging_robot, leg) -> None:
+    outward = 1.0 if leg[0] == "L" else -1.0
+    rest = _foot_in_base(hanging_robot, f"T{leg}", 0.0, leg)
+    forward = _foot_in_base(hanging_robot, f"T{leg}", SERVO_STEP_RAD, leg) - rest
+    lifted = _foot_in_base(hanging_robot, f"C{leg}", SERVO_STEP_RAD, leg) - rest
+    extended = _foot_in_base(hanging_robot, f"F{leg}", SERVO_STEP_RAD, leg) - rest
+    assert forward[0] > 0.02, f"positive T{leg} must swing the foot forward"
+    assert lifted[2] > 0.02, f"positive C{leg} must lift the foot"
+    assert extended[1] * outward > 0.02, f"positive F{leg} must move the foot outward"
+
+
+def test_standing_posture_puts_every_foot_straight_below_its_knee(hanging_robot) -> None:
+    # The foot link's frame sits at the spring; the foot centre lies the rest of the tibia below.
+    below_spring = ROBOT.tibia_length_m - ROBOT.spring_from_knee_m
+    heights = [_foot_in_base(hanging_robot, "BJ", 0.0, leg)[2] - below_spring for leg in LEGS]
+    assert heights == pytest.approx([-ROBOT.tibia_length_m] * len(LEGS), abs=1e-6)
