@@ -20,10 +20,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: Per-tick data: reliable, so that lockstep never loses a tick, and a short queue.
+#: Per-tick data: reliable, so that lockstep never loses a tick; the queue is deep enough
+#: (7 s at 14 Hz) that a recorder falling behind under load catches up without losing data.
 TICK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )

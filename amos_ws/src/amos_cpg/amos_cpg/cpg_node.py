@@ -65,7 +65,9 @@ class CpgNode(Node):
         self.params = ValidatedParameters(self, parameter_specs(), self._configure)
         self._pub = self.create_publisher(JointState, Topics.JOINT_COMMANDS, TICK_QOS)
         self.create_subscription(Float32, Topics.V, self._on_v, TICK_QOS)
-        self.get_logger().info(f"profile {self._controller.profile}; {Topics.V} -> {Topics.JOINT_COMMANDS}")
+        self.get_logger().info(
+            f"profile {self._controller.profile}; {Topics.V} -> {Topics.JOINT_COMMANDS}"
+        )
 
     def _configure(self, values: dict[str, Any]) -> None:
         gait = GaitParams(**{f.name: values[f"gait.{f.name}"] for f in fields(GaitParams)})

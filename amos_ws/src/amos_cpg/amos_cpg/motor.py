@@ -160,8 +160,8 @@ class GaitParams:
     """
 
     #: TC angle per unit TC premotor activity; the full VRN output (0.70) gives
-    #: tanh(tc_weight·0.70) = 0.60 of it, ≈ 0.35 rad.
-    tc_amplitude: float = 0.58
+    #: tanh(tc_weight·0.70) = 0.60 of it, ≈ 0.26 rad (tuned in simulation: ≈ 0.17 m/s at v = 1).
+    tc_amplitude: float = 0.43
     tc_offset_front: float = 0.0
     tc_offset_middle: float = 0.0
     tc_offset_hind: float = 0.0

@@ -4,7 +4,8 @@ Definitions (also in the README):
 - An attack is the ticks whose scenario attack index is k and whose phase is approach or retreat.
 - Fast walking: the learner output v is at least ``FAST_V`` (0.5: half-way between normal
   walking, v = 0, and full escape, v >= 1, in the escape profile's v_loc = clip(v, 0, 1)).
-- The predator is within IR7 range when the raw IR7 reading is above ``IR7_IN_RANGE``.
+- The predator is within IR7 range when the raw IR7 reading is above ``IR7_IN_RANGE`` (0.1,
+  ten times the sensor noise: the predator inside 90 % of the IR7 range).
 - A US onset is a tick where US goes 0 -> 1.
 - ``cs_escape``: fast walking began in the attack before any US onset (or with none), with the
   CS on.
@@ -27,7 +28,7 @@ from amos_common.names import SCENARIO_PHASES
 
 FAST_V = 0.5
 NORMAL_V = 0.05
-IR7_IN_RANGE = 0.02
+IR7_IN_RANGE = 0.1
 STEADY_S = 1.5
 _ATTACK_PHASES = (SCENARIO_PHASES.index("approach"), SCENARIO_PHASES.index("retreat"))
 

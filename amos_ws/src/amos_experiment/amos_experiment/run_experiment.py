@@ -26,7 +26,7 @@ from typing import Any
 
 import rclpy
 from ament_index_python.packages import get_package_prefix
-from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames
+from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -41,6 +41,8 @@ EXECUTABLES = (
     ("amos_cpg", NodeNames.CPG),
     ("amos_sim_bridge", NodeNames.SIM_BRIDGE),
 )
+#: What the recorder must hear from the controller before the simulation may start.
+CONTROLLER_TOPICS = (Topics.CS, Topics.US, Topics.RHO1, Topics.V, Topics.JOINT_COMMANDS)
 #: Progress is printed at each attack change and at least this often (simulated seconds).
 PROGRESS_EVERY_S = 10.0
 
@@ -55,8 +57,9 @@ class ExperimentConfig:
     namespace: str = DEFAULT_NAMESPACE
     #: Extra sim_bridge_node parameters, e.g. {"scenario.max_attack_s": 20.0}.
     bridge_parameters: dict[str, Any] = field(default_factory=dict)
-    #: Wall-clock limit of the whole run.
+    #: Wall-clock limit of the whole run, and of the discovery before it.
     timeout_s: float = 1800.0
+    discovery_timeout_s: float = 60.0
 
     def node_parameters(self, out_dir: Path) -> dict[str, dict[str, Any]]:
         """Parameters of each node, by executable name."""
@@ -66,6 +69,8 @@ class ExperimentConfig:
             NodeNames.CPG: {"profile": self.profile},
             NodeNames.SIM_BRIDGE: {
                 "mode": "realtime" if self.realtime else "lockstep",
+                # The controller and this process's recorder: no tick before both listen.
+                "lockstep_min_subscribers": 2,
                 "seed": self.seed,
                 "scenario.attacks": self.attacks,
                 **self.bridge_parameters,
@@ -133,8 +138,16 @@ def run(
     in_process: bool = False,
     out: Callable[[str], None] = print,
 ) -> RunResult:
-    """Run one experiment and write timeseries.csv, metrics.json, figure.png and run.mcap."""
+    """Run one experiment and write timeseries.csv, metrics.json, figure.png and run.mcap.
+
+    The robot starts untrained: a weight file left in ``out_dir`` by an earlier run is kept as
+    rho1.previous.json, not reused.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
+    weight_file = out_dir / "rho1.json"
+    if weight_file.exists():
+        weight_file.replace(out_dir / "rho1.previous.json")
+        out(f"kept the earlier run's weight file as {out_dir / 'rho1.previous.json'}")
     context = Context()
     rclpy.init(context=context)
     executor = SingleThreadedExecutor(context=context)
@@ -145,12 +158,21 @@ def run(
     started = time.monotonic()
     try:
         parameters = config.node_parameters(out_dir)
+        # The controller first; the simulation (which owns the tick) only once the recorder
+        # has discovered every controller publisher, so that no tick goes unrecorded.
+        controller, bridge = EXECUTABLES[:-1], EXECUTABLES[-1:]
         if in_process:
-            nodes = _start_in_process(context, config, parameters)
+            nodes = _start_in_process(context, config, parameters, controller)
             for node in nodes:
                 executor.add_node(node)
         else:
-            processes = _start_processes(config, parameters, out_dir)
+            processes = _start_processes(config, parameters, out_dir, controller)
+        _wait_for_publishers(executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s)
+        if in_process:
+            nodes += _start_in_process(context, config, parameters, bridge)
+            executor.add_node(nodes[-1])
+        else:
+            processes += _start_processes(config, parameters, out_dir, bridge)
         started = time.monotonic()
 
         def alive() -> str | None:
@@ -189,8 +211,25 @@ def run(
     return RunResult(columns, result, out_dir)
 
 
+def _wait_for_publishers(
+    executor: SingleThreadedExecutor,
+    recorder: RecorderNode,
+    topics: tuple[str, ...],
+    timeout_s: float,
+) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not all(recorder.count_publishers(topic) > 0 for topic in topics):
+        if time.monotonic() > deadline:
+            missing = [t for t in topics if recorder.count_publishers(t) == 0]
+            raise TimeoutError(f"no publisher of {missing} discovered within {timeout_s} s")
+        executor.spin_once(timeout_sec=0.05)
+
+
 def _start_in_process(
-    context: Context, config: ExperimentConfig, parameters: dict[str, dict[str, Any]]
+    context: Context,
+    config: ExperimentConfig,
+    parameters: dict[str, dict[str, Any]],
+    executables: tuple[tuple[str, str], ...],
 ) -> list[Any]:
     from amos_cpg.cpg_node import CpgNode
     from amos_learning.ico_node import IcoNode
@@ -205,7 +244,7 @@ def _start_in_process(
     }
     return [
         _make_node(classes[name], context, config.namespace, parameters[name])
-        for _, name in EXECUTABLES
+        for _, name in executables
     ]
 
 
@@ -218,10 +257,13 @@ def _ros_value(value: Any) -> str:
 
 
 def _start_processes(
-    config: ExperimentConfig, parameters: dict[str, dict[str, Any]], out_dir: Path
+    config: ExperimentConfig,
+    parameters: dict[str, dict[str, Any]],
+    out_dir: Path,
+    executables: tuple[tuple[str, str], ...],
 ) -> list[subprocess.Popen]:
     processes = []
-    for package, executable in EXECUTABLES:
+    for package, executable in executables:
         command = [
             os.path.join(get_package_prefix(package), "lib", package, executable),
             "--ros-args",
