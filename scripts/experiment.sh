@@ -16,4 +16,4 @@ if [ -z "$user_domain" ]; then
 fi
 cd "$AMOS_ROOT"
 amos_say "experiment: ROS_DOMAIN_ID=$ROS_DOMAIN_ID (watch live with ROS_DOMAIN_ID=$ROS_DOMAIN_ID ./scripts/echo.sh /amos/learning/rho1)"
-python -m amos_experiment.run_experiment "$@"
+python -m amos_experiment.run_experiment --launcher "$here/ros2run.sh" "$@"

@@ -67,6 +67,7 @@ class RecorderNode(Node):
         self.ticks = 0
         self.wall_start = time.monotonic()
         self.sim_time = 0.0
+        self._last_pose: tuple[float, float, float] | None = None
         self._file = None
         self._writer: Writer | None = None
         self._channels: dict[str, int] = {}
@@ -119,14 +120,18 @@ class RecorderNode(Node):
             )
 
     def _on_odom(self, odom: Odometry) -> None:
+        """Forward speed from the displacement over the tick, along the heading: the
+        instantaneous twist swings with the gait and, sampled at 14 Hz, misstates the mean."""
         q = odom.pose.pose.orientation
         yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        linear = odom.twist.twist.linear
-        self.table.update(
-            forward_speed=linear.x * math.cos(yaw) + linear.y * math.sin(yaw),
-            x=odom.pose.pose.position.x,
-            y=odom.pose.pose.position.y,
-        )
+        x, y = odom.pose.pose.position.x, odom.pose.pose.position.y
+        t = odom.header.stamp.sec + odom.header.stamp.nanosec * 1e-9
+        speed = 0.0
+        if self._last_pose is not None and t > self._last_pose[2]:
+            x0, y0, t0 = self._last_pose
+            speed = ((x - x0) * math.cos(yaw) + (y - y0) * math.sin(yaw)) / (t - t0)
+        self._last_pose = (x, y, t)
+        self.table.update(forward_speed=speed, x=x, y=y)
 
     @property
     def finished(self) -> bool:

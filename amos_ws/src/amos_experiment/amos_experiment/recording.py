@@ -16,7 +16,7 @@ COLUMNS: dict[str, str] = {
     "rho1": "plastic weight",
     "v": "learner output",
     "m_tc": "motor command of the right front TC joint TR1 (the paper's M), rad",
-    "forward_speed": "body speed along its heading, m/s",
+    "forward_speed": "body displacement along its heading over the last tick / tick, m/s",
     "predator_distance": "tail tip to predator, m (inf when none)",
     "attack": "current attack, 1-based (0 before the first)",
     "phase": "scenario phase code (see sim/scenario)",

@@ -57,6 +57,9 @@ class ExperimentConfig:
     namespace: str = DEFAULT_NAMESPACE
     #: Extra sim_bridge_node parameters, e.g. {"scenario.max_attack_s": 20.0}.
     bridge_parameters: dict[str, Any] = field(default_factory=dict)
+    #: Starts each node as ``launcher PKG EXE ARGS`` (e.g. scripts/ros2run.sh, or ros2 run);
+    #: empty = exec lib/PKG/EXE under the package's ament prefix, as ros2 run does.
+    launcher: tuple[str, ...] = ()
     #: Wall-clock limit of the whole run, and of the discovery before it.
     timeout_s: float = 1800.0
     discovery_timeout_s: float = 60.0
@@ -178,20 +181,23 @@ def run(
         def alive() -> str | None:
             for process in processes:
                 if process.poll() is not None:
-                    return f"{process.args[0]} exited with {process.returncode}; see {out_dir}"
+                    return f"{' '.join(process.args[:3])} exited with {process.returncode}; see {out_dir}"
             return None
 
         _spin_until_finished(executor, recorder, config, out, alive)
         wall = time.monotonic() - started
     finally:
+        # Each node runs in a session of its own: signal the whole group, so that a launcher
+        # that does not exec (ros2 run on an installed ROS) passes the stop on.
         for process in processes:
             if process.poll() is None:
-                process.send_signal(signal.SIGINT)
+                os.killpg(process.pid, signal.SIGINT)
         for process in processes:
             try:
                 process.wait(timeout=15)
             except subprocess.TimeoutExpired:
-                process.kill()
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
         for node in [*nodes, recorder]:
             close = getattr(node, "close", None)
             if close is not None:
@@ -264,8 +270,12 @@ def _start_processes(
 ) -> list[subprocess.Popen]:
     processes = []
     for package, executable in executables:
+        if config.launcher:
+            program = [*config.launcher, package, executable]
+        else:
+            program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
         command = [
-            os.path.join(get_package_prefix(package), "lib", package, executable),
+            *program,
             "--ros-args",
             "-r",
             f"__ns:={config.namespace}",
@@ -273,7 +283,9 @@ def _start_processes(
         for name, value in parameters[executable].items():
             command += ["-p", f"{name}:={_ros_value(value)}"]
         log = open(out_dir / f"{executable}.log", "w")
-        processes.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT))
+        processes.append(
+            subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        )
         log.close()
     return processes
 
@@ -310,6 +322,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="default results/<timestamp>/")
     parser.add_argument("--in-process", action="store_true", help="spin all nodes in one process")
     parser.add_argument(
+        "--launcher",
+        default="",
+        help="command that starts a node as LAUNCHER PKG EXE ARGS (default: as ros2 run does)",
+    )
+    parser.add_argument(
         "--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS
     )
     options = parser.parse_args(argv)
@@ -332,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
         mu=options.mu,
         seed=options.seed,
         realtime=options.realtime,
+        launcher=tuple(options.launcher.split()),
     )
     profiles = PROFILES if options.compare else (options.profile,)
     runs = []
