@@ -2,17 +2,18 @@
 
 Definitions (also in the README):
 - An attack is the ticks whose scenario attack index is k and whose phase is approach or retreat.
-- Fast walking: the learner output v is at least ``FAST_V`` (0.5: half-way between normal
-  walking, v = 0, and full escape, v >= 1, in the escape profile's v_loc = clip(v, 0, 1)).
+- Escaping (fast walking, judged by behaviour, not by v): the robot's forward speed, averaged
+  over the last ``ESCAPE_WINDOW_S``, is above the predator's approach speed, so the gap grows.
+  (Judging by v would mislead: in the paper profile a v of 0.7 walks the robot backwards.)
 - The predator is within IR7 range when the raw IR7 reading is above ``IR7_IN_RANGE`` (0.1,
   ten times the sensor noise: the predator inside 90 % of the IR7 range).
 - A US onset is a tick where US goes 0 -> 1.
-- ``cs_escape``: fast walking began in the attack before any US onset (or with none), with the
+- ``cs_escape``: the escape began in the attack before any US onset (or with none), with the
   CS on.
 - ``escape_lead_s``: (time the predator first came within IR7 range) - (time fast walking
   began); when the predator never came within IR7 range, the end of the attack stands for that
   time, so the figure is the escape's head start over the whole attack. Negative: the escape
-  began only after the predator was in range (a reflex escape). None: no fast walking.
+  began only after the predator was in range (a reflex escape). None: no escape.
 - Speeds: mean forward speed over ticks where v has stayed below ``NORMAL_V`` (normal) or at or
   above 1 (fast) for ``STEADY_S`` seconds.
 """
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 from amos_common.names import SCENARIO_PHASES
 
-FAST_V = 0.5
+ESCAPE_WINDOW_S = 1.0
 NORMAL_V = 0.05
 IR7_IN_RANGE = 0.1
 STEADY_S = 1.5
@@ -57,9 +58,21 @@ def _mean_or_none(values: np.ndarray) -> float | None:
     return float(values.mean()) if values.size else None
 
 
-def attack_metrics(columns: Mapping[str, Sequence[float]]) -> list[dict[str, Any]]:
+def _window_mean(values: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
+    """Mean of ``values`` over the last ``window_s`` seconds (fewer ticks at the start)."""
+    ticks = max(1, round(window_s / np.median(np.diff(t)))) if t.size > 1 else 1
+    cumulative = np.concatenate(([0.0], np.cumsum(np.nan_to_num(values))))
+    counts = np.minimum(np.arange(1, values.size + 1), ticks)
+    return (cumulative[1:] - cumulative[np.arange(values.size) + 1 - counts]) / counts
+
+
+def attack_metrics(
+    columns: Mapping[str, Sequence[float]], escape_speed_m_s: float
+) -> list[dict[str, Any]]:
+    """Per-attack figures; ``escape_speed_m_s`` is the predator's approach speed."""
     data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
     t = data["t"]
+    escaping = _window_mean(data["forward_speed"], t, ESCAPE_WINDOW_S) > escape_speed_m_s
     in_attack = np.isin(data["phase"], _ATTACK_PHASES)
     results = []
     for k in sorted({int(a) for a in data["attack"][in_attack] if a >= 1}):
@@ -70,7 +83,7 @@ def attack_metrics(columns: Mapping[str, Sequence[float]]) -> list[dict[str, Any
         # An onset at the window's first tick counts only if the US was off just before it.
         previous_us = data["us"][first - 1] if first > 0 else 0.0
         us_onsets = _onsets(np.concatenate(([previous_us], us)))
-        fast = np.flatnonzero(data["v"][window] >= FAST_V)
+        fast = np.flatnonzero(escaping[window])
         in_range = np.flatnonzero(data["ir7_raw"][window] > IR7_IN_RANGE)
         escape_start = t[first + fast[0]] if fast.size else None
         cs_at_escape = bool(fast.size and data["cs"][first + fast[0]] >= 0.5)
@@ -107,10 +120,11 @@ def summary(
     mu: float,
     seed: int,
     wall_time_s: float,
+    escape_speed_m_s: float,
 ) -> dict[str, Any]:
     """metrics.json: per-attack figures and the overall ones."""
     data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
-    attacks = attack_metrics(columns)
+    attacks = attack_metrics(columns, escape_speed_m_s)
     learned = [a["index"] for a in attacks if a["cs_escape"] and a["us_onsets"] == 0]
     t, v, speed = data["t"], data["v"], data["forward_speed"]
     normal = _steady_mask(v, t, v < NORMAL_V)
@@ -121,6 +135,7 @@ def summary(
         "attacks_to_learn": learned[0] if learned else None,
         "speed_normal_m_s": _round(_mean_or_none(speed[normal])),
         "speed_fast_m_s": _round(_mean_or_none(speed[fast])),
+        "escape_speed_m_s": escape_speed_m_s,
         "realtime_factor": round(sim_time / wall_time_s, 2) if wall_time_s > 0 else None,
         "sim_time_s": round(sim_time, 2),
         "wall_time_s": round(wall_time_s, 2),

@@ -64,6 +64,14 @@ class ExperimentConfig:
     timeout_s: float = 1800.0
     discovery_timeout_s: float = 60.0
 
+    @property
+    def approach_speed_m_s(self) -> float:
+        """The predator's approach speed: walking faster than this is escaping."""
+        from amos_sim_bridge.predator import ScenarioConfig
+
+        default = ScenarioConfig().approach_speed_m_s
+        return float(self.bridge_parameters.get("scenario.approach_speed_m_s", default))
+
     def node_parameters(self, out_dir: Path) -> dict[str, dict[str, Any]]:
         """Parameters of each node, by executable name."""
         return {
@@ -86,6 +94,42 @@ class RunResult:
     columns: dict[str, list[float]]
     metrics: dict[str, Any]
     out_dir: Path
+
+
+class Supervisor:
+    """What a test may do to a running experiment: kill a node process and start it again."""
+
+    def __init__(
+        self,
+        recorder: RecorderNode,
+        processes: dict[str, subprocess.Popen],
+        config: ExperimentConfig,
+        out_dir: Path,
+    ) -> None:
+        self.recorder = recorder
+        self.processes = processes
+        self.stopped: set[str] = set()
+        self._config = config
+        self._out_dir = out_dir
+
+    @property
+    def sim_time(self) -> float:
+        return self.recorder.sim_time
+
+    def kill(self, executable: str, signum: int = signal.SIGKILL) -> None:
+        self.stopped.add(executable)
+        os.killpg(self.processes[executable].pid, signum)
+        self.processes[executable].wait()
+
+    def restart(self, executable: str) -> None:
+        package = dict((exe, pkg) for pkg, exe in EXECUTABLES)[executable]
+        parameters = self._config.node_parameters(self._out_dir)
+        self.processes.update(
+            _start_processes(
+                self._config, parameters, self._out_dir, ((package, executable),), append=True
+            )
+        )
+        self.stopped.discard(executable)
 
 
 def _progress_printer(config: ExperimentConfig, out: Callable[[str], None]) -> Callable:
@@ -140,6 +184,7 @@ def run(
     *,
     in_process: bool = False,
     out: Callable[[str], None] = print,
+    supervise: Callable[[Supervisor], None] | None = None,
 ) -> RunResult:
     """Run one experiment and write timeseries.csv, metrics.json, figure.png and run.mcap.
 
@@ -157,7 +202,8 @@ def run(
     recorder = _make_node(RecorderNode, context, config.namespace, {"out_dir": str(out_dir)})
     executor.add_node(recorder)
     nodes: list[Any] = []
-    processes: list[subprocess.Popen] = []
+    processes: dict[str, subprocess.Popen] = {}
+    supervisor = Supervisor(recorder, processes, config, out_dir)
     started = time.monotonic()
     try:
         parameters = config.node_parameters(out_dir)
@@ -169,19 +215,21 @@ def run(
             for node in nodes:
                 executor.add_node(node)
         else:
-            processes = _start_processes(config, parameters, out_dir, controller)
+            processes.update(_start_processes(config, parameters, out_dir, controller))
         _wait_for_publishers(executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s)
         if in_process:
             nodes += _start_in_process(context, config, parameters, bridge)
             executor.add_node(nodes[-1])
         else:
-            processes += _start_processes(config, parameters, out_dir, bridge)
+            processes.update(_start_processes(config, parameters, out_dir, bridge))
         started = time.monotonic()
 
         def alive() -> str | None:
-            for process in processes:
-                if process.poll() is not None:
-                    return f"{' '.join(process.args[:3])} exited with {process.returncode}; see {out_dir}"
+            if supervise is not None:
+                supervise(supervisor)
+            for name, process in processes.items():
+                if process.poll() is not None and name not in supervisor.stopped:
+                    return f"{name} exited with {process.returncode}; see {out_dir}"
             return None
 
         _spin_until_finished(executor, recorder, config, out, alive)
@@ -189,10 +237,10 @@ def run(
     finally:
         # Each node runs in a session of its own: signal the whole group, so that a launcher
         # that does not exec (ros2 run on an installed ROS) passes the stop on.
-        for process in processes:
+        for process in processes.values():
             if process.poll() is None:
                 os.killpg(process.pid, signal.SIGINT)
-        for process in processes:
+        for process in processes.values():
             try:
                 process.wait(timeout=15)
             except subprocess.TimeoutExpired:
@@ -210,7 +258,12 @@ def run(
         raise RuntimeError(f"no tick was recorded; see the node logs in {out_dir}")
     columns = {name: recorder.table.column(name) for name in recorder.table.rows[0]}
     result = metrics.summary(
-        columns, profile=config.profile, mu=config.mu, seed=config.seed, wall_time_s=wall
+        columns,
+        profile=config.profile,
+        mu=config.mu,
+        seed=config.seed,
+        wall_time_s=wall,
+        escape_speed_m_s=config.approach_speed_m_s,
     )
     (out_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
     figure.draw([(columns, result)], out_dir / "figure.png")
@@ -267,8 +320,9 @@ def _start_processes(
     parameters: dict[str, dict[str, Any]],
     out_dir: Path,
     executables: tuple[tuple[str, str], ...],
-) -> list[subprocess.Popen]:
-    processes = []
+    append: bool = False,
+) -> dict[str, subprocess.Popen]:
+    processes = {}
     for package, executable in executables:
         if config.launcher:
             program = [*config.launcher, package, executable]

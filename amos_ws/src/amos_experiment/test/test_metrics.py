@@ -5,12 +5,14 @@ import math
 import numpy as np
 import pytest
 from amos_common.names import SCENARIO_PHASES
-from amos_experiment.metrics import attack_metrics, summary
+from amos_experiment.metrics import ESCAPE_WINDOW_S, attack_metrics, summary
 
 RATE = 14.0
 APPROACH = SCENARIO_PHASES.index("approach")
 RETREAT = SCENARIO_PHASES.index("retreat")
 PAUSE = SCENARIO_PHASES.index("pause")
+#: The predator approach speed of the synthetic runs, between their 0.07 and 0.17 m/s.
+ESCAPE = 0.12
 
 
 def synthetic_run(attacks: list[dict]) -> dict[str, list[float]]:
@@ -53,30 +55,34 @@ def synthetic_run(attacks: list[dict]) -> dict[str, list[float]]:
 
 
 def test_caught_attacks_count_us_onsets_and_rho1() -> None:
-    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}]))
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}]), ESCAPE)
     assert [a["us_onsets"] for a in result] == [1, 1]
     assert [a["rho1_after"] for a in result] == pytest.approx([0.35, 0.70])
     assert not any(a["cs_escape"] for a in result)
 
 
 def test_escape_before_any_us_counts_as_cs_escape_with_its_lead() -> None:
-    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"fast_at": 1.0}]))
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}, {"fast_at": 1.0}]), ESCAPE)
     second = result[1]
     assert second["cs_escape"] and second["us_onsets"] == 0
-    # The predator never came within range: the attack's end (10 s - 1 tick) stands for it.
-    assert second["escape_lead_s"] == pytest.approx(10.0 - 1 / RATE - 1.0, abs=0.01)
+    # The predator never came within range: the attack's end (10 s - 1 tick) stands for it. The
+    # escape is judged on the speed averaged over ESCAPE_WINDOW_S, so it shows within a window.
+    lead_if_instant = 10.0 - 1 / RATE - 1.0
+    assert lead_if_instant - ESCAPE_WINDOW_S < second["escape_lead_s"] < lead_if_instant
 
 
-def test_reflex_escape_has_no_lead() -> None:
+def test_reflex_escape_has_a_negative_lead() -> None:
     # Fast walking starts with the US, when the predator is already in IR7 range: no head start.
-    result = attack_metrics(synthetic_run([{"us_at": 5.0}]))
-    assert result[0]["escape_lead_s"] == pytest.approx(0.0)
+    result = attack_metrics(synthetic_run([{"us_at": 5.0}]), ESCAPE)
+    assert -ESCAPE_WINDOW_S < result[0]["escape_lead_s"] < 0.0
     assert not result[0]["cs_escape"]
 
 
 def test_attacks_to_learn_is_the_first_attack_escaped_on_the_sound_alone() -> None:
     columns = synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}, {"fast_at": 1.0}, {"fast_at": 1.0}])
-    report = summary(columns, profile="escape", mu=0.35, seed=0, wall_time_s=10.0)
+    report = summary(
+        columns, profile="escape", mu=0.35, seed=0, wall_time_s=10.0, escape_speed_m_s=ESCAPE
+    )
     assert report["attacks_to_learn"] == 3
     assert [a["index"] for a in report["attacks"]] == [1, 2, 3, 4]
     assert report["speed_fast_m_s"] == pytest.approx(0.17)
@@ -86,7 +92,12 @@ def test_attacks_to_learn_is_the_first_attack_escaped_on_the_sound_alone() -> No
 
 def test_no_cs_escape_gives_null_attacks_to_learn() -> None:
     report = summary(
-        synthetic_run([{"us_at": 5.0}]), profile="paper", mu=0.35, seed=1, wall_time_s=1.0
+        synthetic_run([{"us_at": 5.0}]),
+        profile="paper",
+        mu=0.35,
+        seed=1,
+        wall_time_s=1.0,
+        escape_speed_m_s=ESCAPE,
     )
     assert report["attacks_to_learn"] is None
     assert report["profile"] == "paper" and report["seed"] == 1

@@ -6,6 +6,7 @@ crash or restart never loses what was learned.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from amos_common.names import DEFAULT_NAMESPACE, NodeNames, Topics
@@ -24,6 +25,13 @@ PARAMETERS = (
     ParamSpec("rho0", 1.0, "fixed weight of the reflex input u0 (US)"),
     ParamSpec("rho1_initial", 0.0, "rho1 at first start and after ~/reset", minimum=0.0),
     ParamSpec("learning_enabled", True, "whether rho1 may change"),
+    ParamSpec(
+        "input_timeout_s",
+        1.0,
+        "a tick after a longer silence of cs/us is not learned from (stale input)",
+        unit="s",
+        minimum=0.01,
+    ),
     ParamSpec(
         "weight_file",
         "",
@@ -45,7 +53,7 @@ class IcoNode(Node):
             WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
         )
         self._unsaved = False
-        self._ticks = 0
+        self._last_tick: float | None = None
         self._learner.reset(self._initial_rho1())
         self._held = {"cs": 0.0, "us": 0.0}
         self._joiner = TickJoiner(("cs", "us"))
@@ -67,6 +75,14 @@ class IcoNode(Node):
             self.get_logger().info(f"rho1 = {initial} (weight_file empty: not stored)")
             return initial
         result = self._store.load()
+        if result.problem is not None and result.moved_to is None:
+            # It could not be moved aside: never overwrite what may be a learned weight.
+            self.get_logger().error(
+                f"weight file {self._store.path} unusable ({result.problem}) and could not be "
+                f"moved aside: rho1 will NOT be stored this run; starting from {initial}"
+            )
+            self._store = None
+            return initial
         if result.problem is not None:
             self.get_logger().error(
                 f"weight file {self._store.path} unusable: {result.problem}; "
@@ -90,9 +106,19 @@ class IcoNode(Node):
         if tick is None:
             return
         before = self._learner.rho1
-        # The first tick after a (re)start has no previous US sample to differentiate against.
-        v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=self._ticks > 0)
-        self._ticks += 1
+        # The first tick after a (re)start, or after the input was silent (the node upstream
+        # died), has no fresh previous US sample: no derivative, so no learning, from it.
+        now = time.monotonic()
+        fresh = (
+            self._last_tick is not None and now - self._last_tick <= self.params["input_timeout_s"]
+        )
+        if self._last_tick is not None and not fresh:
+            self.get_logger().warning(
+                f"input was silent for {now - self._last_tick:.1f} s: not learning from the "
+                "first tick after it"
+            )
+        self._last_tick = now
+        v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=fresh)
         if self._learner.rho1 != before:
             self.get_logger().info(
                 f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}"
