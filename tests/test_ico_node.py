@@ -23,6 +23,12 @@ def paired_attack(graph, probe, out, ticks_before_us: int = 3, us_ticks: int = 5
         send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V])
     for _ in range(3):
         send_tick(graph, probe, {Topics.CS: 0.0, Topics.US: 0.0}, out[Topics.V])
+    settle(graph, out)
+
+
+def settle(graph, out) -> None:
+    """rho1 is published once at start and then with every v: wait until all have arrived."""
+    graph.spin_until(lambda: len(out[Topics.RHO1]) >= len(out[Topics.V]) + 1)
 
 
 def ico_outputs(graph, probe):
@@ -86,6 +92,7 @@ def test_nan_input_is_rejected_and_rho1_unchanged(graph) -> None:
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: math.nan}, out[Topics.V])
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 7.0}, out[Topics.V])
     assert all(math.isfinite(m.data) for m in out[Topics.V] + out[Topics.RHO1])
+    settle(graph, out)
     assert out[Topics.RHO1][-1].data == 0.0
 
 

@@ -1,0 +1,137 @@
+"""Crashes, restarts and silence: the graph reaches a safe state and recovers by itself."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from amos_common.names import Topics
+from amos_common.ros import LATCHED_QOS
+from amos_experiment.run_experiment import ExperimentConfig, Supervisor, run
+from amos_learning.ico_node import IcoNode
+from nav_msgs.msg import Odometry
+from node_helpers import send_tick
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32
+
+pytestmark = [pytest.mark.reliability, pytest.mark.graph]
+ROOT = Path(__file__).resolve().parents[2]
+GRAPH = (
+    ("amos_preprocess", "preprocess_node"),
+    ("amos_learning", "ico_node"),
+    ("amos_cpg", "cpg_node"),
+    ("amos_sim_bridge", "sim_bridge_node"),
+)
+
+
+@pytest.mark.slow
+def test_ico_node_killed_mid_experiment_resumes_its_weight(tmp_path: Path) -> None:
+    """kill -9 ico_node after the first paired onset; restarted, it carries on from the file."""
+    events: dict[str, float] = {}
+
+    def crash_after_first_onset(supervisor: Supervisor) -> None:
+        rows = supervisor.recorder.table.rows
+        if "killed" not in events and rows and rows[-1]["rho1"] >= 0.35:
+            events["killed"] = supervisor.sim_time
+            events["rho1_published"] = rows[-1]["rho1"]
+            supervisor.kill("ico_node", signal.SIGKILL)
+            supervisor.restart("ico_node")
+
+    config = ExperimentConfig(
+        attacks=3,
+        namespace=f"/crash_{tmp_path.name}",
+        launcher=(str(ROOT / "scripts" / "ros2run.sh"),),
+    )
+    result = run(config, tmp_path, out=lambda _: None, supervise=crash_after_first_onset)
+    assert "killed" in events
+    log = (tmp_path / "ico_node.log").read_text()
+    assert log.count("nothing stored") == 1  # the first start
+    assert f"rho1 = {events['rho1_published']:g} restored" in log
+    assert json.loads((tmp_path / "rho1.json").read_text())["rho1"] == pytest.approx(0.70)
+    # The experiment completed and still shows the learning.
+    rho1 = [a["rho1_after"] for a in result.metrics["attacks"]]
+    assert rho1 == pytest.approx([0.35, 0.70, 0.70], abs=1e-6)
+    assert result.metrics["attacks_to_learn"] == 3
+
+
+def _start_realtime_graph(node_processes, namespace: str) -> dict:
+    processes = {}
+    for package, executable in GRAPH:
+        args = ["-r", f"__ns:={namespace}"]
+        if executable == "sim_bridge_node":
+            args += ["-p", "scenario.enabled:=false", "-p", "command_timeout_s:=0.5"]
+        processes[executable] = node_processes(package, executable, *args)
+    return processes
+
+
+def _walked(odom: list, since: int) -> float:
+    return odom[-1].pose.pose.position.x - odom[since].pose.pose.position.x
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("victim", ["preprocess_node", "cpg_node", "sim_bridge_node"])
+def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: str) -> None:
+    """Realtime graph: kill -9 one node; the robot stands still (safe posture) while it is gone
+    and walks again once it is back, without restarting any other node."""
+    processes = _start_realtime_graph(node_processes, graph.namespace)
+    probe = graph.probe()
+    odom = probe.record(Topics.ODOM, Odometry)
+    commands = probe.record(Topics.JOINT_COMMANDS, JointState)
+    graph.spin_until(lambda: len(commands) >= 3 * 14, timeout_s=60)
+    start = len(odom) - 1
+    graph.spin_until(lambda: len(odom) > start + 28, timeout_s=30)
+    assert _walked(odom, start) > 0.05  # walking before the crash
+
+    processes[victim].send_signal(signal.SIGKILL)
+    processes[victim].process.wait()
+    if victim != "sim_bridge_node":
+        # No commands: after command_timeout_s the bridge holds the standing posture.
+        graph.spin_until(lambda: len(odom) > start + 28 + 28, timeout_s=30)
+        standing = len(odom) - 1
+        graph.spin_until(lambda: len(odom) > standing + 14, timeout_s=30)
+        assert abs(_walked(odom, standing)) < 0.02
+    package = dict((exe, pkg) for pkg, exe in GRAPH)[victim]
+    args = ["-r", f"__ns:={graph.namespace}"]
+    if victim == "sim_bridge_node":
+        args += ["-p", "scenario.enabled:=false"]
+    node_processes(package, victim, *args)
+    before = len(commands)
+    graph.spin_until(lambda: len(commands) > before + 28, timeout_s=60)
+    resumed = len(odom) - 1
+    graph.spin_until(lambda: len(odom) > resumed + 28, timeout_s=30)
+    assert _walked(odom, resumed) > 0.05  # walking again
+    for name, process in processes.items():
+        if name != victim:
+            assert process.process.poll() is None, f"{name} died: {process.output()}"
+
+
+def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None:
+    graph.add(IcoNode, input_timeout_s=1.0)
+    probe = graph.probe()
+    v = probe.record(Topics.V, Float32)
+    rho1 = probe.record(Topics.RHO1, Float32, LATCHED_QOS)
+    for topic in (Topics.CS, Topics.US):
+        probe.publisher(topic, Float32)
+        probe.wait_for_subscribers(topic)
+    probe.wait_for_publishers(Topics.V)
+    for _ in range(3):
+        send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
+    # The upstream node goes silent for longer than input_timeout_s ...
+    silent_until = time.monotonic() + 1.5
+    graph.spin_until(lambda: time.monotonic() > silent_until)
+    # ... and comes back with the US on: that step happened while nobody was looking.
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, v)
+    # rho1 is published once at start and once per tick.
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert rho1[-1].data == 0.0
+    assert v[-1].data == pytest.approx(1.0)
+    # Fresh ticks learn again: a new onset is learned.
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
+    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, v)
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert rho1[-1].data == pytest.approx(0.35)
+    assert all(math.isfinite(m.data) for m in v)
