@@ -10,6 +10,7 @@ from amos_common.names import Topics
 from amos_common.ros import LATCHED_QOS
 from amos_learning.ico_node import IcoNode
 from node_helpers import send_tick, set_parameter
+from rclpy.qos import QoSProfile
 from std_msgs.msg import Float32
 from std_srvs.srv import Trigger
 
@@ -33,7 +34,9 @@ def settle(graph, out) -> None:
 
 def ico_outputs(graph, probe):
     recorded = {Topics.V: probe.record(Topics.V, Float32)}
-    recorded[Topics.RHO1] = probe.record(Topics.RHO1, Float32, LATCHED_QOS)
+    # Latched like the publisher, and deep enough to keep every value for counting.
+    every_rho1 = QoSProfile(depth=100, durability=LATCHED_QOS.durability)
+    recorded[Topics.RHO1] = probe.record(Topics.RHO1, Float32, every_rho1)
     for topic in (Topics.CS, Topics.US):
         probe.publisher(topic, Float32)
         probe.wait_for_subscribers(topic)

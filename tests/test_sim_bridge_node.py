@@ -82,7 +82,7 @@ def test_bad_joint_commands_are_refused_and_never_applied(graph) -> None:
             return JointState(name=list(JOINT_NAMES), position=[0.1])
         if kind == 2:
             return JointState(name=list(JOINT_NAMES), position=[math.nan] * len(JOINT_NAMES))
-        return JointState(name=["TR1"], position=[1e6])  # clipped to the joint limit
+        return JointState(name=["TR1"], position=[1e6])  # far beyond the joint limit
 
     bridge = start_bridge(graph)
     probe = graph.probe()

@@ -15,10 +15,13 @@ from amos_experiment.run_experiment import ExperimentConfig, Supervisor, run
 from amos_learning.ico_node import IcoNode
 from nav_msgs.msg import Odometry
 from node_helpers import send_tick
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph]
+#: Latched like the publisher, and deep enough to keep every value for counting.
+EVERY_RHO1 = QoSProfile(depth=100, durability=LATCHED_QOS.durability)
 ROOT = Path(__file__).resolve().parents[2]
 GRAPH = (
     ("amos_preprocess", "preprocess_node"),
@@ -113,7 +116,7 @@ def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None
     graph.add(IcoNode, input_timeout_s=1.0)
     probe = graph.probe()
     v = probe.record(Topics.V, Float32)
-    rho1 = probe.record(Topics.RHO1, Float32, LATCHED_QOS)
+    rho1 = probe.record(Topics.RHO1, Float32, EVERY_RHO1)
     for topic in (Topics.CS, Topics.US):
         probe.publisher(topic, Float32)
         probe.wait_for_subscribers(topic)

@@ -56,6 +56,10 @@ class IcoNode(Node):
         self._last_tick: float | None = None
         self._learner.reset(self._initial_rho1())
         self._held = {"cs": 0.0, "us": 0.0}
+        # Inputs refused since the last tick: that tick holds a guess and is not learned from.
+        self._refused: set[str] = set()
+        # One logger per input, so that one input's throttled warning never hides the other's.
+        self._input_loggers = {name: self.get_logger().get_child(name) for name in self._held}
         self._joiner = TickJoiner(("cs", "us"))
         self._rho1_pub = self.create_publisher(Float32, Topics.RHO1, LATCHED_QOS)
         self._v_pub = self.create_publisher(Float32, Topics.V, TICK_QOS)
@@ -98,13 +102,16 @@ class IcoNode(Node):
         try:
             self._held[name] = checked_value(message.data, 0.0, 1.0)
         except ValueError as error:
-            self.get_logger().warning(
-                f"{name} refused ({error}); holding {self._held[name]:g}",
+            self._refused.add(name)
+            self._input_loggers[name].warning(
+                f"{name} refused ({error}); holding {self._held[name]:g}, not learning from "
+                "this tick",
                 throttle_duration_sec=2.0,
             )
         tick = self._joiner.offer(name, self._held[name])
         if tick is None:
             return
+        refused, self._refused = self._refused, set()
         before = self._learner.rho1
         # The first tick after a (re)start, or after the input was silent (the node upstream
         # died), has no fresh previous US sample: no derivative, so no learning, from it.
@@ -118,7 +125,7 @@ class IcoNode(Node):
                 "first tick after it"
             )
         self._last_tick = now
-        v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=fresh)
+        v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=fresh and not refused)
         if self._learner.rho1 != before:
             self.get_logger().info(
                 f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}"

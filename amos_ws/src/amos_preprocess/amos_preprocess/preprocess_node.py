@@ -47,6 +47,9 @@ class PreprocessNode(Node):
         self._ranges: dict[str, tuple[float, float]] = {}
         self._weights: HysteresisWeights | None = None
         self._held = {sensor: 0.0 for sensor in SENSORS}
+        # One logger per sensor, so that one faulty sensor's throttled warning never hides
+        # the other's.
+        self._sensor_loggers = {sensor: self.get_logger().get_child(sensor) for sensor in SENSORS}
         self._joiner = TickJoiner(SENSORS)
         self.params = ValidatedParameters(self, parameter_specs(), self._configure)
         self._cs_pub = self.create_publisher(Float32, Topics.CS, TICK_QOS)
@@ -86,7 +89,7 @@ class PreprocessNode(Node):
             raw = checked_value(message.data, low, high, RAW_TOLERANCE * (high - low))
             self._held[sensor] = raw
         except ValueError as error:
-            self.get_logger().warning(
+            self._sensor_loggers[sensor].warning(
                 f"{sensor} reading refused ({error}); holding {self._held[sensor]:g}",
                 throttle_duration_sec=2.0,
             )

@@ -1,0 +1,158 @@
+"""Two hosts: the robot (sim bridge) and a workstation (the controller) in two network
+namespaces joined by a veth pair, talking through ROS 2's own DDS discovery and transport."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from amos_experiment.run_experiment import ExperimentConfig, run
+
+pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
+ROOT = Path(__file__).resolve().parents[2]
+ROS2RUN = str(ROOT / "scripts" / "ros2run.sh")
+
+
+@dataclass
+class Hosts:
+    robot: str
+    workstation: str
+    robot_link: str
+
+    def env(self) -> dict[str, str]:
+        environment = dict(os.environ)
+        # Discovery across the link, and UDP only: the namespaces share /dev/shm, and shared
+        # memory would carry the data past a cut link.
+        environment["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
+        environment["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+        return environment
+
+    def on(self, host: str, *command: str) -> list[str]:
+        return ["ip", "netns", "exec", host, *command]
+
+
+def _ip(*args: str) -> None:
+    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
+
+
+@pytest.fixture
+def two_hosts() -> Iterator[Hosts]:
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.skip("needs root and iproute2 (ip netns) to create the two test hosts")
+    tag = f"{os.getpid() % 100000}"
+    robot, workstation = f"amos_robot{tag}", f"amos_ws{tag}"
+    links = {robot: f"amr{tag}", workstation: f"amw{tag}"}
+    subnet = f"10.231.{os.getpid() % 250}"
+    try:
+        _ip("netns", "add", robot)
+        _ip("netns", "add", workstation)
+        _ip("link", "add", links[robot], "type", "veth", "peer", "name", links[workstation])
+        for number, (host, link) in enumerate(links.items(), start=1):
+            _ip("link", "set", link, "netns", host)
+            _ip("-n", host, "addr", "add", f"{subnet}.{number}/24", "dev", link)
+            _ip("-n", host, "link", "set", link, "up")
+            _ip("-n", host, "link", "set", "lo", "up")
+            _ip("-n", host, "route", "add", "224.0.0.0/4", "dev", link)
+    except subprocess.CalledProcessError as error:
+        for host in (robot, workstation):
+            subprocess.run(["ip", "netns", "del", host], capture_output=True)
+        pytest.skip(f"cannot create network namespaces here: {error.stderr.strip()}")
+    try:
+        yield Hosts(robot, workstation, links[robot])
+    finally:
+        for host in (robot, workstation):
+            subprocess.run(["ip", "netns", "del", host], capture_output=True)
+
+
+def test_experiment_split_across_two_hosts_gives_the_same_result(two_hosts, tmp_path) -> None:
+    namespace = f"/hosts_{tmp_path.name}"
+    command = two_hosts.on(
+        two_hosts.workstation,
+        sys.executable,
+        "-m",
+        "amos_experiment.run_experiment",
+        "--attacks=2",
+        "--mu=1",
+        f"--out={tmp_path / 'split'}",
+        f"--namespace={namespace}",
+        f"--launcher={ROS2RUN}",
+        f"--launcher-for=sim_bridge_node=ip netns exec {two_hosts.robot} {ROS2RUN}",
+    )
+    finished = subprocess.run(
+        command, env=two_hosts.env(), capture_output=True, text=True, timeout=600
+    )
+    assert finished.returncode == 0, finished.stdout[-3000:] + finished.stderr[-3000:]
+    split = json.loads((tmp_path / "split" / "metrics.json").read_text())
+    one_host = run(
+        ExperimentConfig(attacks=2, mu=1.0, namespace=f"{namespace}_local"),
+        tmp_path / "local",
+        in_process=True,
+        out=lambda _: None,
+    ).metrics
+    assert split["attacks"] == one_host["attacks"]
+    assert split["attacks_to_learn"] == one_host["attacks_to_learn"] == 2
+
+
+def _wait_for_log(path: Path, text: str, count: int, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while path.read_text().count(text) < count:
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{text!r} did not appear {count}x in {path}:\n{path.read_text()}")
+        time.sleep(0.1)
+
+
+def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts, tmp_path):
+    namespace = f"/cut_{tmp_path.name}"
+    env = two_hosts.env()
+    processes = []
+    logs = {}
+    nodes = [
+        (two_hosts.workstation, "amos_preprocess", "preprocess_node", []),
+        (two_hosts.workstation, "amos_learning", "ico_node", []),
+        (two_hosts.workstation, "amos_cpg", "cpg_node", []),
+        (two_hosts.robot, "amos_sim_bridge", "sim_bridge_node", ["-p", "scenario.enabled:=false"]),
+    ]
+    try:
+        for host, package, executable, extra in nodes:
+            logs[executable] = tmp_path / f"{executable}.log"
+            with open(logs[executable], "w") as log:
+                processes.append(
+                    subprocess.Popen(
+                        two_hosts.on(
+                            host,
+                            ROS2RUN,
+                            package,
+                            executable,
+                            "--ros-args",
+                            "-r",
+                            f"__ns:={namespace}",
+                            *extra,
+                        ),
+                        env=env,
+                        stdout=log,
+                        stderr=subprocess.STDOUT,
+                    )
+                )
+        bridge_log = logs["sim_bridge_node"]
+        hold, walk = "holding the standing posture", "walking again"
+        _wait_for_log(bridge_log, walk, 1)  # the controller across the link drives it
+        _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "down")
+        _wait_for_log(bridge_log, hold, 2)  # link cut: commands stop, the robot stands
+        _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "up")
+        _ip("-n", two_hosts.robot, "route", "replace", "224.0.0.0/4", "dev", two_hosts.robot_link)
+        _wait_for_log(bridge_log, walk, 2, timeout_s=120)  # link back: it walks again
+        for process in processes:
+            assert process.poll() is None
+    finally:
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.wait(timeout=20)
