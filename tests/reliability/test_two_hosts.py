@@ -97,8 +97,21 @@ def test_experiment_split_across_two_hosts_gives_the_same_result(two_hosts, tmp_
         in_process=True,
         out=lambda _: None,
     ).metrics
-    assert split["attacks"] == one_host["attacks"]
+    assert_same_attacks(split["attacks"], one_host["attacks"])
     assert split["attacks_to_learn"] == one_host["attacks_to_learn"] == 2
+
+
+def assert_same_attacks(split: list[dict], one_host: list[dict]) -> None:
+    """The same behaviour; times may differ by the one tick by which a recorder in another
+    process can see a controller value late."""
+    tick = 1.0 / 14.0
+    assert len(split) == len(one_host)
+    for a, b in zip(split, one_host):
+        for key in ("index", "us_onsets", "rho1_after", "cs_escape"):
+            assert a[key] == b[key], (key, a, b)
+        assert a["min_distance_m"] == pytest.approx(b["min_distance_m"], abs=0.01)
+        for key in ("start_s", "end_s", "escape_lead_s"):
+            assert a[key] == pytest.approx(b[key], abs=tick + 1e-6), (key, a, b)
 
 
 def _wait_for_log(path: Path, text: str, count: int, timeout_s: float = 60.0) -> None:

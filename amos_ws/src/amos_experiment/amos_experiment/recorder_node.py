@@ -21,8 +21,11 @@ from std_msgs.msg import Float32, Float32MultiArray
 from amos_experiment.msgdefs import ros2msg_definition
 from amos_experiment.recording import TickTable
 
-#: Every topic of the graph: relative name -> (type, QoS).
+#: Every topic of the graph: relative name -> (type, QoS). /clock comes first: the bridge
+#: publishes it first in each tick, and an executor that finds several messages ready takes
+#: them in subscription order, so the new tick's row opens before its other values arrive.
 RECORDED_TOPICS: dict[str, tuple[type, Any]] = {
+    Topics.CLOCK: (Clock, TICK_QOS),
     Topics.AW: (Float32, TICK_QOS),
     Topics.IR7: (Float32, TICK_QOS),
     Topics.SENSORS_RAW: (Float32MultiArray, TICK_QOS),
@@ -35,7 +38,6 @@ RECORDED_TOPICS: dict[str, tuple[type, Any]] = {
     Topics.ODOM: (Odometry, TICK_QOS),
     Topics.PREDATOR_DISTANCE: (Float32, TICK_QOS),
     Topics.SCENARIO: (Float32MultiArray, TICK_QOS),
-    Topics.CLOCK: (Clock, TICK_QOS),
 }
 _FLOAT_COLUMNS = {
     Topics.AW: "aw_raw",
