@@ -121,6 +121,7 @@ def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None
         probe.publisher(topic, Float32)
         probe.wait_for_subscribers(topic)
     probe.wait_for_publishers(Topics.V)
+    graph.spin_until(lambda: len(rho1) >= 1)  # the value latched at start
     for _ in range(3):
         send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
     # The upstream node goes silent for longer than input_timeout_s ...
@@ -138,3 +139,44 @@ def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None
     graph.spin_until(lambda: len(rho1) == len(v) + 1)
     assert rho1[-1].data == pytest.approx(0.35)
     assert all(math.isfinite(m.data) for m in v)
+
+
+def _start_ico(graph, weight_file: Path):
+    graph.add(IcoNode, weight_file=str(weight_file))
+    probe = graph.probe()
+    v = probe.record(Topics.V, Float32)
+    rho1 = probe.record(Topics.RHO1, Float32, EVERY_RHO1)
+    for topic in (Topics.CS, Topics.US):
+        probe.publisher(topic, Float32)
+        probe.wait_for_subscribers(topic)
+    probe.wait_for_publishers(Topics.V)
+    graph.spin_until(lambda: len(rho1) >= 1)
+    return probe, v, rho1
+
+
+@pytest.mark.parametrize(
+    "content", [b'{"format": "amos-ros rho1", "version": 1, "rh', b"\x00\xff garbage"]
+)
+def test_broken_weight_file_is_moved_aside_and_never_overwritten(graph, tmp_path, content) -> None:
+    weight_file = tmp_path / "rho1.json"
+    weight_file.write_bytes(content)
+    probe, v, rho1 = _start_ico(graph, weight_file)
+    assert rho1[0].data == 0.0  # started from rho1_initial
+    corrupt = tmp_path / "rho1.json.corrupt"
+    assert corrupt.read_bytes() == content  # kept for a human to inspect
+    for cs, us in [(1, 0), (1, 1)]:
+        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert json.loads(weight_file.read_text())["rho1"] == pytest.approx(0.35)
+    assert corrupt.read_bytes() == content
+
+
+def test_unwritable_weight_file_is_reported_and_the_weight_kept_in_memory(graph, tmp_path) -> None:
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("a regular file where the weight file's folder should be")
+    probe, v, rho1 = _start_ico(graph, blocker / "rho1.json")
+    for cs, us in [(1, 0), (1, 1), (1, 0), (1, 1)]:
+        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert rho1[-1].data == pytest.approx(0.70)  # learning goes on; nothing crashed
+    assert blocker.read_text().startswith("a regular file")
