@@ -11,6 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from amos_common.testing import die_with_parent
 
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -39,7 +40,11 @@ class NodeProcess:
         if ros_args:
             command += ["--ros-args", *ros_args]
         self.process = subprocess.Popen(
-            command, stdout=self._out, stderr=subprocess.STDOUT, start_new_session=True
+            command,
+            stdout=self._out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            preexec_fn=die_with_parent,
         )
 
     def output(self) -> str:
