@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 from amos_common.names import SCENARIO_PHASES
 
-ESCAPE_WINDOW_S = 1.0
+#: About one gait cycle at normal walking (0.66 Hz): the speed swings within a stride.
+ESCAPE_WINDOW_S = 1.6
 NORMAL_V = 0.05
 IR7_IN_RANGE = 0.1
 STEADY_S = 1.5
