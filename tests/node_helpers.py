@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from amos_common.names import Topics
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Float32
 
 
@@ -35,3 +37,34 @@ def set_parameter(graph, node_name: str, name: str, value) -> bool:
     )
     graph.spin_until(future.done)
     return future.result().results[0].successful
+
+
+#: Latched like the publisher of rho1, and deep enough to keep every value for counting.
+EVERY_RHO1 = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def ico_outputs(graph, probe) -> dict[str, list]:
+    """Record v and rho1, connect cs and us, and wait for the rho1 latched at start."""
+    recorded = {
+        Topics.V: probe.record(Topics.V, Float32),
+        Topics.RHO1: probe.record(Topics.RHO1, Float32, EVERY_RHO1),
+    }
+    for topic in (Topics.CS, Topics.US):
+        probe.publisher(topic, Float32)
+        probe.wait_for_subscribers(topic)
+    probe.wait_for_publishers(Topics.V)
+    graph.spin_until(lambda: len(recorded[Topics.RHO1]) >= 1)
+    return recorded
+
+
+def start_bridge(graph, **parameters):
+    """sim_bridge_node in lockstep without predator or controller, for scripted commands."""
+    from amos_sim_bridge.sim_bridge_node import SimBridgeNode
+
+    defaults = {
+        "mode": "lockstep",
+        "scenario.enabled": False,
+        "lockstep_wait_for_controller": False,
+        "stop_when_finished": False,
+    }
+    return graph.add(SimBridgeNode, **{**defaults, **parameters})

@@ -9,8 +9,7 @@ import pytest
 from amos_common.names import Topics
 from amos_common.ros import LATCHED_QOS
 from amos_learning.ico_node import IcoNode
-from node_helpers import send_tick, set_parameter
-from rclpy.qos import QoSProfile
+from node_helpers import ico_outputs, send_tick, set_parameter
 from std_msgs.msg import Float32
 from std_srvs.srv import Trigger
 
@@ -30,19 +29,6 @@ def paired_attack(graph, probe, out, ticks_before_us: int = 3, us_ticks: int = 5
 def settle(graph, out) -> None:
     """rho1 is published once at start and then with every v: wait until all have arrived."""
     graph.spin_until(lambda: len(out[Topics.RHO1]) >= len(out[Topics.V]) + 1)
-
-
-def ico_outputs(graph, probe):
-    recorded = {Topics.V: probe.record(Topics.V, Float32)}
-    # Latched like the publisher, and deep enough to keep every value for counting.
-    every_rho1 = QoSProfile(depth=100, durability=LATCHED_QOS.durability)
-    recorded[Topics.RHO1] = probe.record(Topics.RHO1, Float32, every_rho1)
-    for topic in (Topics.CS, Topics.US):
-        probe.publisher(topic, Float32)
-        probe.wait_for_subscribers(topic)
-    probe.wait_for_publishers(Topics.V)
-    graph.spin_until(lambda: len(recorded[Topics.RHO1]) >= 1)
-    return recorded
 
 
 def test_three_paired_attacks_raise_rho1_by_mu_each(graph, tmp_path: Path) -> None:

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 from amos_common.names import JOINT_NAMES, SENSOR_LABELS, TRIPOD_A, Topics
-from amos_sim_bridge.sim_bridge_node import SimBridgeNode
 from nav_msgs.msg import Odometry
+from node_helpers import start_bridge
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray
 
@@ -43,16 +43,6 @@ class ScriptedCommander:
     def _answer(self, _: Float32) -> None:
         self.publisher.publish(self.make_command(self.tick))
         self.tick += 1
-
-
-def start_bridge(graph, **parameters):
-    defaults = {
-        "mode": "lockstep",
-        "scenario.enabled": False,
-        "lockstep_wait_for_controller": False,
-        "stop_when_finished": False,
-    }
-    return graph.add(SimBridgeNode, **{**defaults, **parameters})
 
 
 def test_scripted_tripod_walks_the_robot_forward_in_lockstep(graph) -> None:

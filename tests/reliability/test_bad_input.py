@@ -19,8 +19,7 @@ from amos_cpg.cpg_node import CpgNode
 from amos_cpg.motor import JOINT_LIMITS
 from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
-from amos_sim_bridge.sim_bridge_node import SimBridgeNode
-from node_helpers import connect, send_tick
+from node_helpers import connect, ico_outputs, send_tick, start_bridge
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32
 
@@ -151,19 +150,6 @@ def test_preprocess_survives_bursts_a_tenfold_rate_and_silence(graph) -> None:
 
 
 # --- ico_node ---------------------------------------------------------------------------------
-def ico_connect(graph, probe) -> dict[str, list]:
-    from amos_common.ros import LATCHED_QOS
-
-    recorded = {Topics.V: probe.record(Topics.V, Float32)}
-    recorded[Topics.RHO1] = probe.record(Topics.RHO1, Float32, LATCHED_QOS)
-    for topic in (Topics.CS, Topics.US):
-        probe.publisher(topic, Float32)
-        probe.wait_for_subscribers(topic)
-    probe.wait_for_publishers(Topics.V)
-    graph.spin_until(lambda: len(recorded[Topics.RHO1]) >= 1)
-    return recorded
-
-
 def ico_settle(graph, out) -> list[float]:
     """Wait until the published rho1 values (latched: a slow reader may skip some) are all in;
     return them."""
@@ -174,7 +160,7 @@ def ico_settle(graph, out) -> list[float]:
 def test_ico_refuses_bad_cs_and_us_with_throttled_warnings_and_rho1_unchanged(graph, capfd) -> None:
     graph.add(IcoNode)
     probe = graph.probe()
-    out = ico_connect(graph, probe)
+    out = ico_outputs(graph, probe)
     for _ in range(3):
         send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
     # Garbage US while the CS is on: an onset must not be made up from it.
@@ -202,7 +188,7 @@ def test_ico_refuses_bad_cs_and_us_with_throttled_warnings_and_rho1_unchanged(gr
 def test_ico_learns_an_onset_once_however_often_it_is_repeated(graph) -> None:
     graph.add(IcoNode)
     probe = graph.probe()
-    out = ico_connect(graph, probe)
+    out = ico_outputs(graph, probe)
     cs, us = probe.publisher(Topics.CS, Float32), probe.publisher(Topics.US, Float32)
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
     # One paired onset delivered as a burst of identical ticks ...
@@ -296,16 +282,6 @@ class Commander:
         self.tick += 1
         if command is not None:
             self.publisher.publish(command)
-
-
-def start_bridge(graph, **parameters):
-    defaults = {
-        "mode": "lockstep",
-        "scenario.enabled": False,
-        "lockstep_wait_for_controller": False,
-        "stop_when_finished": False,
-    }
-    return graph.add(SimBridgeNode, **{**defaults, **parameters})
 
 
 GOOD = JointState(name=["TR1", "CR1"], position=[0.3, 0.2])

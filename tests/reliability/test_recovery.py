@@ -10,18 +10,13 @@ from pathlib import Path
 
 import pytest
 from amos_common.names import Topics
-from amos_common.ros import LATCHED_QOS
 from amos_experiment.run_experiment import ExperimentConfig, Supervisor, run
 from amos_learning.ico_node import IcoNode
 from nav_msgs.msg import Odometry
-from node_helpers import send_tick
-from rclpy.qos import QoSProfile
+from node_helpers import ico_outputs, send_tick
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph]
-#: Latched like the publisher, and deep enough to keep every value for counting.
-EVERY_RHO1 = QoSProfile(depth=100, durability=LATCHED_QOS.durability)
 ROOT = Path(__file__).resolve().parents[2]
 GRAPH = (
     ("amos_preprocess", "preprocess_node"),
@@ -115,13 +110,8 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
 def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None:
     graph.add(IcoNode, input_timeout_s=1.0)
     probe = graph.probe()
-    v = probe.record(Topics.V, Float32)
-    rho1 = probe.record(Topics.RHO1, Float32, EVERY_RHO1)
-    for topic in (Topics.CS, Topics.US):
-        probe.publisher(topic, Float32)
-        probe.wait_for_subscribers(topic)
-    probe.wait_for_publishers(Topics.V)
-    graph.spin_until(lambda: len(rho1) >= 1)  # the value latched at start
+    out = ico_outputs(graph, probe)
+    v, rho1 = out[Topics.V], out[Topics.RHO1]
     for _ in range(3):
         send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
     # The upstream node goes silent for longer than input_timeout_s ...
@@ -144,14 +134,8 @@ def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None
 def _start_ico(graph, weight_file: Path):
     graph.add(IcoNode, weight_file=str(weight_file))
     probe = graph.probe()
-    v = probe.record(Topics.V, Float32)
-    rho1 = probe.record(Topics.RHO1, Float32, EVERY_RHO1)
-    for topic in (Topics.CS, Topics.US):
-        probe.publisher(topic, Float32)
-        probe.wait_for_subscribers(topic)
-    probe.wait_for_publishers(Topics.V)
-    graph.spin_until(lambda: len(rho1) >= 1)
-    return probe, v, rho1
+    out = ico_outputs(graph, probe)
+    return probe, out[Topics.V], out[Topics.RHO1]
 
 
 @pytest.mark.parametrize(
