@@ -225,11 +225,13 @@ def finite_or_none(value: float) -> float | None:
 
 
 #: Environment variable that picks the executor of every AMOS process: ``events`` (rclpy's
-#: EventsExecutor, the default: it dispatches from C++ and costs about a third of a millisecond
-#: less per message than the waitset executor) or ``single`` (rclpy's SingleThreadedExecutor).
+#: EventsExecutor, the default: it dispatches from C++ and costs a fraction of the waitset
+#: executor's time per message; docs/performance.md) or ``single`` (SingleThreadedExecutor).
 EXECUTOR_ENV = "AMOS_EXECUTOR"
 EXECUTORS = ("events", "single")
-DEFAULT_EXECUTOR = "single"
+DEFAULT_EXECUTOR = "events"
+#: spin_once timeout of :func:`spin_forever` (s): only bounds how often the loop re-checks.
+SPIN_PERIOD_S = 1.0
 
 
 def executor_kind(kind: str | None = None) -> str:
@@ -243,12 +245,29 @@ def executor_kind(kind: str | None = None) -> str:
 
 
 def make_executor(context: Context | None = None, kind: str | None = None) -> Executor:
-    """A new executor of the chosen kind (see :data:`EXECUTOR_ENV`) for ``context``."""
+    """A new executor of the chosen kind (see :data:`EXECUTOR_ENV`) for ``context``; the
+    SingleThreadedExecutor where this rclpy has no EventsExecutor (an older Jazzy)."""
     if executor_kind(kind) == "events":
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor(context=context)
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            rclpy.logging.get_logger("amos").warning(
+                "this rclpy has no EventsExecutor: using the SingleThreadedExecutor"
+            )
+        else:
+            return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
+
+
+def spin_forever(executor: Executor, context: Context | None = None) -> None:
+    """Spin until the context shuts down (Ctrl-C, SIGTERM, rclpy.shutdown).
+
+    A loop of ``spin_once`` rather than ``spin()``: rclpy 7.1's EventsExecutor.spin() polls (about
+    40 % of a core while idle) and does not return when the context shuts down; its spin_once
+    blocks quietly and raises ExternalShutdownException like the other executors."""
+    context = context or executor.context
+    while context.ok():
+        executor.spin_once(timeout_sec=SPIN_PERIOD_S)
 
 
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -268,7 +287,7 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
         node = node_factory()
         executor = make_executor(kind=kind)
         executor.add_node(node)
-        executor.spin()
+        spin_forever(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as error:

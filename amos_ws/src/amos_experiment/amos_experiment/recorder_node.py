@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 import time
 from pathlib import Path
 from typing import Any
@@ -49,6 +50,54 @@ _FLOAT_COLUMNS = {
     Topics.PREDATOR_DISTANCE: "predator_distance",
 }
 _TC_INDEX = JOINT_NAMES.index("TR1")
+
+
+#: CDR encapsulation header of little-endian plain CDR (what Fast DDS writes on x86 and ARM).
+_CDR_LE = b"\x00\x01"
+_FLOAT32 = struct.Struct("<f")
+_TIME = struct.Struct("<iI")
+_UINT32 = struct.Struct("<I")
+_POSE = struct.Struct("<7d")
+
+
+def _cdr_float32(data: bytes) -> float:
+    """std_msgs/Float32.data from the serialized message, without building a message object
+    (about 30 times faster than deserialize_message; the same value)."""
+    if data[:2] == _CDR_LE and len(data) >= 8:
+        return _FLOAT32.unpack_from(data, 4)[0]
+    return deserialize_message(data, Float32).data
+
+
+def _cdr_clock_s(data: bytes) -> float:
+    """rosgraph_msgs/Clock as seconds, from the serialized message."""
+    if data[:2] == _CDR_LE and len(data) >= 12:
+        sec, nanosec = _TIME.unpack_from(data, 4)
+    else:
+        clock = deserialize_message(data, Clock).clock
+        sec, nanosec = clock.sec, clock.nanosec
+    return sec + nanosec * 1e-9
+
+
+def _cdr_odom_pose(data: bytes) -> tuple[float, float, float, float, float, float, float, float]:
+    """(stamp s, x, y, z, qx, qy, qz, qw) of a nav_msgs/Odometry from the serialized message:
+    header.stamp, then two strings (frame ids), then pose.pose, each field aligned as plain CDR
+    aligns it (to its size, counted from the end of the 4-byte encapsulation header)."""
+    if data[:2] == _CDR_LE:
+        try:
+            sec, nanosec = _TIME.unpack_from(data, 4)
+            offset = 12
+            for _ in range(2):  # header.frame_id, child_frame_id
+                offset += -(offset - 4) % 4
+                (length,) = _UINT32.unpack_from(data, offset)
+                offset += 4 + length
+            offset += -(offset - 4) % 8
+            return (sec + nanosec * 1e-9, *_POSE.unpack_from(data, offset))
+        except struct.error:
+            pass
+    odom = deserialize_message(data, Odometry)
+    p, q = odom.pose.pose.position, odom.pose.pose.orientation
+    stamp = odom.header.stamp.sec + odom.header.stamp.nanosec * 1e-9
+    return (stamp, p.x, p.y, p.z, q.x, q.y, q.z, q.w)
 
 
 def _type_name(message_type: type) -> str:
@@ -98,19 +147,20 @@ class RecorderNode(Node):
             )
 
     def _on_message(self, topic: str, message_type: type, data: bytes) -> None:
-        if topic == Topics.CLOCK:
-            clock = deserialize_message(data, Clock).clock
-            self.sim_time = clock.sec + clock.nanosec * 1e-9
+        # The hot path of a recorded run (13 messages a tick): the small messages are read
+        # straight from their CDR bytes (docs/performance.md).
+        if topic in _FLOAT_COLUMNS:
+            self.table.update(**{_FLOAT_COLUMNS[topic]: _cdr_float32(data)})
+        elif topic == Topics.CLOCK:
+            self.sim_time = _cdr_clock_s(data)
             self.table.start_tick(self.sim_time)
             self.ticks += 1
-        elif topic in _FLOAT_COLUMNS:
-            self.table.update(**{_FLOAT_COLUMNS[topic]: deserialize_message(data, Float32).data})
         elif topic == Topics.JOINT_COMMANDS:
             command = deserialize_message(data, JointState)
             if len(command.position) > _TC_INDEX:
                 self.table.update(m_tc=command.position[_TC_INDEX])
         elif topic == Topics.ODOM:
-            self._on_odom(deserialize_message(data, Odometry))
+            self._on_odom(*_cdr_odom_pose(data))
         elif topic == Topics.SCENARIO:
             self.scenario = tuple(deserialize_message(data, Float32MultiArray).data)
             if len(self.scenario) >= 2:
@@ -121,13 +171,12 @@ class RecorderNode(Node):
                 self._channels[topic], log_time=stamp, data=bytes(data), publish_time=stamp
             )
 
-    def _on_odom(self, odom: Odometry) -> None:
+    def _on_odom(
+        self, t: float, x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float
+    ) -> None:
         """Forward speed from the displacement over the tick, along the heading: the
         instantaneous twist swings with the gait and, sampled at 14 Hz, misstates the mean."""
-        q = odom.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        x, y = odom.pose.pose.position.x, odom.pose.pose.position.y
-        t = odom.header.stamp.sec + odom.header.stamp.nanosec * 1e-9
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         speed = 0.0
         if self._last_pose is not None and t > self._last_pose[2]:
             x0, y0, t0 = self._last_pose

@@ -27,8 +27,9 @@ from typing import Any
 import rclpy
 from ament_index_python.packages import get_package_prefix
 from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
+from amos_common.ros import make_executor
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 
 from amos_experiment import figure, metrics
@@ -60,6 +61,9 @@ class ExperimentConfig:
     #: Starts each node as ``launcher PKG EXE ARGS`` (e.g. scripts/ros2run.sh, or ros2 run);
     #: empty = exec lib/PKG/EXE under the package's ament prefix, as ros2 run does.
     launcher: tuple[str, ...] = ()
+    #: Per-executable launchers overriding ``launcher``, e.g. the simulation on another host:
+    #: {"sim_bridge_node": ("ip", "netns", "exec", "robot", "scripts/ros2run.sh")}.
+    launchers: dict[str, tuple[str, ...]] = field(default_factory=dict)
     #: Wall-clock limit of the whole run, and of the discovery before it.
     timeout_s: float = 1800.0
     discovery_timeout_s: float = 60.0
@@ -155,7 +159,7 @@ def _progress_printer(config: ExperimentConfig, out: Callable[[str], None]) -> C
 
 
 def _spin_until_finished(
-    executor: SingleThreadedExecutor,
+    executor: Executor,
     recorder: RecorderNode,
     config: ExperimentConfig,
     out: Callable[[str], None],
@@ -198,7 +202,8 @@ def run(
         out(f"kept the earlier run's weight file as {out_dir / 'rho1.previous.json'}")
     context = Context()
     rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
+    # $AMOS_EXECUTOR picks it, as in every node process (amos_common.ros.make_executor).
+    executor = make_executor(context=context)
     recorder = _make_node(RecorderNode, context, config.namespace, {"out_dir": str(out_dir)})
     executor.add_node(recorder)
     nodes: list[Any] = []
@@ -271,7 +276,7 @@ def run(
 
 
 def _wait_for_publishers(
-    executor: SingleThreadedExecutor,
+    executor: Executor,
     recorder: RecorderNode,
     topics: tuple[str, ...],
     timeout_s: float,
@@ -324,8 +329,9 @@ def _start_processes(
 ) -> dict[str, subprocess.Popen]:
     processes = {}
     for package, executable in executables:
-        if config.launcher:
-            program = [*config.launcher, package, executable]
+        launcher = config.launchers.get(executable, config.launcher)
+        if launcher:
+            program = [*launcher, package, executable]
         else:
             program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
         command = [
@@ -336,9 +342,10 @@ def _start_processes(
         ]
         for name, value in parameters[executable].items():
             command += ["-p", f"{name}:={_ros_value(value)}"]
-        log = open(out_dir / f"{executable}.log", "w")
-        processes.append(
-            subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        # A restarted node appends to its log, so that the first run's output is kept.
+        log = open(out_dir / f"{executable}.log", "a" if append else "w")
+        processes[executable] = subprocess.Popen(
+            command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
         )
         log.close()
     return processes
@@ -373,12 +380,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mu", type=float, default=0.35)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realtime", action="store_true", help="14 Hz wall clock, not lockstep")
+    parser.add_argument("--namespace", default=DEFAULT_NAMESPACE, help="namespace of the graph")
     parser.add_argument("--out", type=Path, default=None, help="default results/<timestamp>/")
     parser.add_argument("--in-process", action="store_true", help="spin all nodes in one process")
     parser.add_argument(
         "--launcher",
         default="",
         help="command that starts a node as LAUNCHER PKG EXE ARGS (default: as ros2 run does)",
+    )
+    parser.add_argument(
+        "--launcher-for",
+        action="append",
+        default=[],
+        metavar="EXE=COMMAND",
+        help="launcher of one executable, e.g. sim_bridge_node='ip netns exec robot ...'",
     )
     parser.add_argument(
         "--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS
@@ -403,7 +418,12 @@ def main(argv: list[str] | None = None) -> int:
         mu=options.mu,
         seed=options.seed,
         realtime=options.realtime,
+        namespace=options.namespace,
         launcher=tuple(options.launcher.split()),
+        launchers={
+            exe: tuple(command.split())
+            for exe, _, command in (item.partition("=") for item in options.launcher_for)
+        },
     )
     profiles = PROFILES if options.compare else (options.profile,)
     runs = []

@@ -1,0 +1,297 @@
+"""Performance benchmarks of the node graph, measured in one run on one machine.
+
+    python -m amos_experiment.bench [--quick] [--sections latency,tick,lockstep]
+        [--executor events|single] [--compare-executors] [--out results/bench.json]
+        [--launcher CMD]
+
+Prints a table (each figure against its target) and a JSON summary, also written to ``--out``.
+A benchmark, not a test: it reports and exits 0 whatever the figures are (docs/performance.md).
+
+1. latency: raw sensor message -> joint command through preprocess -> ico -> cpg, at 14 Hz, with
+   the nodes as processes and spun in one process (median and p99);
+2. tick: the realtime bridge's tick period (std) and worst lateness, whole graph as processes,
+   on an idle machine and with a CPU burner on the other core;
+3. lockstep: real-time factor of the simulation alone, the graph in one process and the nodes
+   as processes (the default 6-attack experiment, whose wall time is reported too);
+4. memory: peak resident memory (VmHWM) of every node process of the runs above.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from amos_common.names import NodeNames
+from amos_common.ros import EXECUTORS, executor_kind
+
+from amos_experiment import bench_latency, bench_lockstep, bench_reference, bench_tick
+from amos_experiment.bench_common import MemoryLog
+
+SECTIONS = ("latency", "tick", "lockstep")
+NODES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
+
+
+@dataclass(frozen=True)
+class Durations:
+    latency_s: float = 60.0
+    tick_s: float = 60.0
+    sim_ticks: int = 1000
+    attacks: int = 6
+
+
+FULL = Durations()
+QUICK = Durations(latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1)
+
+#: (figure, JSON key path, comparison, target, relative to): with a last element, the target is
+#: that multiple of another figure (0.7 x rtf.sim_only). No comparison: reported, no target.
+TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
+    ("latency, processes, median", "latency_ms.processes.p50", "<=", 2.5, None),
+    ("latency, processes, p99", "latency_ms.processes.p99", "<=", 6.0, None),
+    ("latency, one process, median", "latency_ms.one_process.p50", "<=", 1.5, None),
+    ("latency, one process, p99", "latency_ms.one_process.p99", "", 0.0, None),
+    ("latency floor, 3 relays, median", "latency_ms.transport_floor_processes.p50", "", 0.0, None),
+    ("realtime tick, period std", "tick.std_ms", "<=", 0.5, None),
+    ("realtime tick, worst lateness", "tick.worst_late_ms", "<=", 10.0, None),
+    ("realtime tick, period std, loaded", "tick.std_loaded_ms", "", 0.0, None),
+    ("realtime tick, worst lateness, loaded", "tick.worst_late_loaded_ms", "", 0.0, None),
+    ("lockstep RTF, simulation alone", "rtf.sim_only", "", 0.0, None),
+    ("lockstep RTF, graph in one process", "rtf.graph_one_process", ">=", 0.7, "rtf.sim_only"),
+    ("lockstep RTF, nodes as processes", "rtf.graph_processes", ">=", 0.5, "rtf.sim_only"),
+    ("default experiment, wall time (s)", "experiment_wall_s", "<", 30.0, None),
+    *((f"peak RSS, {node} (MB)", f"rss_mb.{node}", "<=", 120.0, None) for node in NODES),
+)
+
+
+def say(text: str) -> None:
+    print(f"[bench] {text}", file=sys.stderr, flush=True)
+
+
+def machine() -> dict[str, Any]:
+    model = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+
+    def version(distribution: str) -> str | None:
+        try:
+            return metadata.version(distribution)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return {
+        "cores": os.cpu_count(),
+        "cpu_model": model,
+        "kernel": platform.release(),
+        "python": platform.python_version(),
+        "rclpy": version("ros-jazzy-rclpy") or os.environ.get("ROS_DISTRO"),
+        "pybullet": version("pybullet"),
+        "rmw": os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp (default)"),
+        "load_average_start": [round(x, 2) for x in os.getloadavg()],
+    }
+
+
+def _get(data: dict[str, Any], path: str) -> Any:
+    for key in path.split("."):
+        if not isinstance(data, dict) or key not in data:
+            return None
+        data = data[key]
+    return data
+
+
+def checks(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    rows = []
+    for figure, path, comparison, target, relative_to in TARGETS:
+        value = _get(summary, path)
+        limit: float | None = target if comparison else None
+        if relative_to is not None:
+            base = _get(summary, relative_to)
+            limit = None if base is None else round(target * base, 2)
+        met = None
+        if value is not None and limit is not None:
+            met = {"<=": value <= limit, "<": value < limit, ">=": value >= limit}[comparison]
+        target_text = ""
+        if comparison:
+            target_text = f"{comparison} {target}" + (f" x {relative_to}" if relative_to else "")
+            if relative_to and limit is not None:
+                target_text += f" = {limit}"
+        rows.append(
+            {"figure": figure, "key": path, "value": value, "target": target_text, "met": met}
+        )
+    return rows
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    width = max(len(r["figure"]) for r in rows)
+    lines = [f"{'figure':<{width}}  {'measured':>10}  {'target':<30}  status"]
+    lines.append("-" * len(lines[0]))
+    for row in rows:
+        value = "n/a" if row["value"] is None else f"{row['value']:.4g}"
+        status = {True: "ok", False: "MISSED", None: ""}[row["met"]]
+        lines.append(f"{row['figure']:<{width}}  {value:>10}  {row['target']:<30}  {status}")
+    return "\n".join(lines)
+
+
+def run_sections(
+    sections: tuple[str, ...],
+    durations: Durations,
+    kind: str,
+    launcher: list[str],
+    scratch: Path,
+    memory: MemoryLog,
+) -> dict[str, Any]:
+    """Every figure of the chosen sections with executor ``kind`` in every process."""
+    os.environ["AMOS_EXECUTOR"] = kind
+    summary: dict[str, Any] = {"executor": kind}
+    if "latency" in sections:
+        say(f"[{kind}] latency, nodes as processes, {durations.latency_s:g} s at 14 Hz")
+        processes = bench_latency.processes(
+            durations.latency_s, launcher, scratch / f"latency-{kind}", memory, kind
+        )
+        say(f"[{kind}] latency, nodes in one process, {durations.latency_s:g} s at 14 Hz")
+        one = bench_latency.one_process(durations.latency_s, kind)
+        floor_s = min(durations.latency_s, 30.0)
+        say(f"[{kind}] latency floor: three relay processes, {floor_s:g} s at 14 Hz")
+        floor = bench_latency.transport_floor(floor_s, scratch / f"floor-{kind}", kind)
+        summary["latency_ms"] = {
+            "processes": processes,
+            "one_process": one,
+            "transport_floor_processes": floor,
+        }
+    if "tick" in sections:
+        details = {}
+        for loaded in (False, True):
+            label = "loaded" if loaded else "idle"
+            say(f"[{kind}] realtime tick, {label}, {durations.tick_s:g} s")
+            details[label] = bench_tick.realtime(
+                durations.tick_s,
+                launcher,
+                scratch / f"tick-{label}-{kind}",
+                memory,
+                kind,
+                loaded=loaded,
+            )
+        summary["tick"] = {
+            "std_ms": details["idle"]["std_ms"],
+            "worst_late_ms": details["idle"]["worst_late_ms"],
+            "std_loaded_ms": details["loaded"]["std_ms"],
+            "worst_late_loaded_ms": details["loaded"]["worst_late_ms"],
+            **details,
+        }
+    if "lockstep" in sections:
+        # The simulation alone before, between and after the two graph runs: the machine's
+        # speed drifts (other guests), and the median of three is the fairest reference.
+        alone = []
+        runs = {}
+        for label, in_process in (("one_process", True), ("processes", False), (None, None)):
+            say(f"[{kind}] lockstep, simulation alone, {durations.sim_ticks} ticks")
+            alone.append(bench_lockstep.sim_only(durations.sim_ticks))
+            if label is None:
+                break
+            where = "graph in one process" if in_process else "nodes as processes"
+            say(f"[{kind}] lockstep, {where}, {durations.attacks} attacks")
+            out_dir = scratch / f"lockstep-{label}-{kind}"
+            runs[label] = bench_lockstep.graph(
+                durations.attacks, out_dir, in_process, launcher, memory
+            )
+        sim_rtf = float(np.median([a["rtf"] for a in alone]))
+        summary["rtf"] = {
+            "sim_only": round(sim_rtf, 2),
+            "graph_one_process": runs["one_process"]["rtf"],
+            "graph_processes": runs["processes"]["rtf"],
+            "ratio_one_process": round(runs["one_process"]["rtf"] / sim_rtf, 3),
+            "ratio_processes": round(runs["processes"]["rtf"] / sim_rtf, 3),
+        }
+        summary["experiment_wall_s"] = runs["processes"]["run_wall_s"]
+        summary["lockstep"] = {"sim_only_runs": alone, **runs}
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="short runs, a smoke check")
+    parser.add_argument(
+        "--sections", default=",".join(SECTIONS), help=f"comma list of {', '.join(SECTIONS)}"
+    )
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default=None, help="default: $AMOS_EXECUTOR or events"
+    )
+    parser.add_argument(
+        "--compare-executors",
+        action="store_true",
+        help="measure with every executor; the main figures are those of --executor",
+    )
+    parser.add_argument("--out", type=Path, default=Path("results/bench.json"))
+    parser.add_argument(
+        "--launcher",
+        default="",
+        help="command that starts a node as LAUNCHER PKG EXE ARGS (default: as ros2 run does)",
+    )
+    options = parser.parse_args(argv)
+    sections = tuple(s.strip() for s in options.sections.split(",") if s.strip())
+    unknown = [s for s in sections if s not in SECTIONS]
+    if unknown:
+        parser.error(f"unknown sections {unknown}; expected some of {', '.join(SECTIONS)}")
+    kind = executor_kind(options.executor)
+    durations = QUICK if options.quick else FULL
+    launcher = options.launcher.split()
+    kinds = [kind, *(k for k in EXECUTORS if k != kind)] if options.compare_executors else [kind]
+
+    started = time.monotonic()
+    summary: dict[str, Any] = {
+        "date": datetime.now().isoformat(timespec="seconds"),
+        "machine": machine(),
+        "quick": options.quick,
+        "durations": durations.__dict__,
+    }
+    busy_s = 2.0 if options.quick else 10.0
+    say(f"the machine: a busy loop for {busy_s:g} s (time the process is not scheduled)")
+    summary["machine"]["busy_loop"] = bench_reference.busy_loop(busy_s)
+    by_executor = {}
+    with tempfile.TemporaryDirectory(prefix="amos-bench-") as scratch:
+        for current in kinds:
+            memory = MemoryLog()
+            figures = run_sections(sections, durations, current, launcher, Path(scratch), memory)
+            figures["rss_mb"] = dict(sorted(memory.peaks.items()))
+            by_executor[current] = figures
+    summary.update(by_executor[kind])
+    if options.compare_executors:
+        summary["by_executor"] = {
+            k: {"checks": checks(v), **v} for k, v in by_executor.items() if k != kind
+        }
+    summary["machine"]["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
+    summary["bench_wall_s"] = round(time.monotonic() - started, 1)
+    summary["checks"] = checks(summary)
+
+    print(json.dumps(summary, indent=2))
+    print()
+    info = summary["machine"]
+    print(f"machine: {info['cores']} cores, {info['cpu_model']}; executor {kind}")
+    print(table(summary["checks"]))
+    if options.compare_executors:
+        for other, figures in summary["by_executor"].items():
+            print(f"\nexecutor {other}:")
+            print(table(figures["checks"]))
+    options.out.parent.mkdir(parents=True, exist_ok=True)
+    options.out.write_text(json.dumps(summary, indent=2) + "\n")
+    print(f"\nwritten to {options.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Tick regularity in realtime mode: the whole graph as processes, the bridge on the wall clock.
+
+Alongside runs a plain 14 Hz sleep loop in a process of its own (bench_reference): what any
+loop on this machine achieves at the same moment, so that the machine's share is visible.
+
+The time of each tick is the source timestamp of its ``sensors/aw`` message: stamped by the
+bridge's DDS writer when the bridge publishes it (the last message of the tick), so the figure
+is the bridge's own timing, free of the probe's scheduling. From these times:
+- ``std_ms``: the standard deviation of the period between consecutive ticks;
+- ``worst_late_ms``: the largest lateness against the ideal grid of the rate, in phase with the
+  ticks (a constant offset, such as the simulation step that precedes the publishing, is not
+  lateness); ``missed_ticks``: periods with no tick at all (see tick_statistics).
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
+from amos_common.ros import TICK_QOS, make_executor
+from rclpy.context import Context
+from rclpy.node import Node
+from std_msgs.msg import Float32
+
+from amos_experiment import bench_common
+from amos_experiment.bench_common import CONTROLLER, MemoryLog, private_namespace
+
+#: Ticks ignored at the start (the controller's first answers, the first predator attack).
+WARMUP_S = 2.0
+
+
+class TickProbe(Node):
+    def __init__(self, context: Context, namespace: str) -> None:
+        super().__init__(
+            f"bench_tick_probe_{uuid.uuid4().hex[:6]}",
+            namespace=namespace,
+            context=context,
+            start_parameter_services=False,
+        )
+        self.source_ns: list[int] = []
+        self.arrival_s: list[float] = []
+        self.create_subscription(Float32, Topics.AW, self._on_aw, TICK_QOS)
+
+    def _on_aw(self, message: Float32, info: Any) -> None:
+        self.arrival_s.append(time.monotonic())
+        self.source_ns.append(int(info["source_timestamp"]))
+
+    def reset(self) -> None:
+        self.source_ns.clear()
+        self.arrival_s.clear()
+
+
+#: A tick this much before its slot on the grid still counts as on time (jitter).
+EARLY_TOLERANCE_S = 0.003
+
+
+def tick_statistics(times_s: Sequence[float], rate_hz: float = TICK_RATE_HZ) -> dict[str, Any]:
+    """Period statistics, lateness and missed ticks (ms) of tick times ``times_s``.
+
+    Lateness is measured against the grid t0 + phase + k / rate_hz, with the phase the ticks'
+    typical position within a period (their circular mean), so that a constant offset is not
+    lateness. Each tick belongs to the last slot that began before it (less a small tolerance
+    for early jitter); a slot with no tick is missed (the ROS timer skips a period it overran
+    instead of firing twice), and the tick after it counts as that slot's, late by a period or
+    more."""
+    times = np.asarray(times_s, dtype=float)
+    if times.size < 3:
+        return {"ticks": int(times.size), "std_ms": None, "worst_late_ms": None}
+    period = 1.0 / rate_hz
+    periods_ms = np.diff(times) * 1000.0
+    elapsed = times - times[0]
+    angles = 2.0 * np.pi * np.mod(elapsed, period) / period
+    phase = np.mod(np.angle(np.mean(np.exp(1j * angles))), 2.0 * np.pi) / (2.0 * np.pi) * period
+    slots = np.floor((elapsed - phase + EARLY_TOLERANCE_S) / period)
+    # A tick after a missed slot is counted as that slot's tick, so a period late or more.
+    skipped = np.concatenate(([0.0], np.maximum(np.diff(slots) - 1.0, 0.0)))
+    lateness_ms = (np.maximum(elapsed - phase - slots * period, 0.0) + skipped * period) * 1000.0
+    missed = int(skipped.sum())
+    return {
+        "ticks": int(times.size),
+        "mean_period_ms": round(float(periods_ms.mean()), 4),
+        "std_ms": round(float(periods_ms.std()), 4),
+        "min_period_ms": round(float(periods_ms.min()), 3),
+        "max_period_ms": round(float(periods_ms.max()), 3),
+        "median_late_ms": round(float(np.median(lateness_ms)), 3),
+        "p99_late_ms": round(float(np.percentile(lateness_ms, 99)), 3),
+        "worst_late_ms": round(float(lateness_ms.max()), 3),
+        "late_over_10ms": int(np.sum(lateness_ms > 10.0)),
+        "missed_ticks": missed,
+    }
+
+
+def realtime(
+    duration_s: float,
+    launcher: Sequence[str],
+    log_dir: Path,
+    memory: MemoryLog,
+    executor_kind: str,
+    loaded: bool = False,
+) -> dict[str, Any]:
+    """Run the whole graph in realtime mode for ``duration_s`` (after a warm-up); with
+    ``loaded``, a CPU burner keeps one core busy for the whole run."""
+    namespace = private_namespace("tick")
+    context = Context()
+    rclpy.init(context=context)
+    # The probe reads the DDS source timestamps, which rclpy 7.1's EventsExecutor cannot pass
+    # to a callback (SystemError): it is always spun by the waitset executor. Its own timing
+    # does not enter the figures.
+    executor = make_executor(context=context, kind="single")
+    probe = TickProbe(context, namespace)
+    executor.add_node(probe)
+    parameters = {NodeNames.SIM_BRIDGE: {"mode": "realtime", "stop_when_finished": False}}
+    env = {"AMOS_EXECUTOR": executor_kind}
+    try:
+        with (
+            bench_common.cpu_burner(loaded),
+            bench_common.node_processes(
+                launcher,
+                namespace,
+                (*CONTROLLER, NodeNames.SIM_BRIDGE),
+                log_dir,
+                parameters,
+                env,
+            ) as running,
+        ):
+
+            def check() -> None:
+                bench_common.check_alive(running, log_dir)
+                memory.sample(running)
+
+            bench_common.spin_until(
+                executor, lambda: len(probe.source_ns) > 0, 60.0, "the first tick", check
+            )
+            bench_common.spin_for(executor, WARMUP_S, check)
+            probe.reset()
+            with bench_common.reference_loop("sleep", duration_s) as reference:
+                bench_common.spin_for(executor, duration_s, check)
+            memory.sample(running)
+    finally:
+        executor.remove_node(probe)
+        probe.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    source = [ns * 1e-9 for ns in probe.source_ns]
+    stamped = all(ns > 0 for ns in probe.source_ns)
+    result = tick_statistics(source if stamped else probe.arrival_s)
+    result["clock"] = "bridge publish time (DDS source timestamp)" if stamped else "probe arrival"
+    result["arrival"] = tick_statistics(probe.arrival_s)
+    #: A plain 14 Hz sleep loop run alongside: the machine's floor under the same conditions.
+    result["reference_sleep_loop"] = reference.result
+    result.update(duration_s=duration_s, loaded=loaded)
+    return result

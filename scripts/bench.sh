@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# bench.sh [--quick] [--sections latency,tick,lockstep] [--executor events|single]
+#          [--compare-executors] [--out FILE]
+# Performance benchmarks of the node graph in one run on this machine: end-to-end latency,
+# realtime tick regularity (idle and with a CPU burner), lockstep real-time factors, the
+# default experiment's wall time and each node's peak memory. Prints a table and a JSON
+# summary, also written to results/bench.json (or FILE). Reports; never fails on a figure.
+# About 5 minutes (--quick: under a minute; --compare-executors: twice as long).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/lib/common.sh"
+user_domain="${ROS_DOMAIN_ID:-}"
+"$here/setup.sh"
+amos_activate
+if [ -z "$user_domain" ]; then
+  amos_claim_domain
+fi
+cd "$AMOS_ROOT"
+scratch="$(mktemp -d /tmp/amos-bench.XXXXXX)"
+trap 'rm -rf "$scratch"' EXIT
+export ROS_LOG_DIR="${ROS_LOG_DIR:-$scratch/ros_log}"
+export MPLBACKEND=Agg
+amos_say "bench: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+python -m amos_experiment.bench --launcher "$here/ros2run.sh" "$@"
