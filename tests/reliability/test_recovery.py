@@ -79,7 +79,8 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
     probe = graph.probe()
     odom = probe.record(Topics.ODOM, Odometry)
     commands = probe.record(Topics.JOINT_COMMANDS, JointState)
-    graph.spin_until(lambda: len(commands) >= 3 * 14, timeout_s=60)
+    # Both subscriptions must be receiving before the walk is measured.
+    graph.spin_until(lambda: len(commands) >= 3 * 14 and len(odom) >= 14, timeout_s=60)
     start = len(odom) - 1
     graph.spin_until(lambda: len(odom) > start + 28, timeout_s=30)
     assert _walked(odom, start) > 0.05  # walking before the crash
