@@ -63,6 +63,10 @@ TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
     ("latency floor, 3 relays, median", "latency_ms.transport_floor_processes.p50", "", 0.0, None),
     ("realtime tick, period std", "tick.std_ms", "<=", 0.5, None),
     ("realtime tick, worst lateness", "tick.worst_late_ms", "<=", 10.0, None),
+    ("realtime tick, published, period std", "tick.published_std_ms", "", 0.0, None),
+    ("realtime tick, published, worst lateness", "tick.published_worst_late_ms", "", 0.0, None),
+    ("plain 14 Hz sleep loop, period std", "tick.reference_std_ms", "", 0.0, None),
+    ("plain 14 Hz sleep loop, worst lateness", "tick.reference_worst_late_ms", "", 0.0, None),
     ("realtime tick, period std, loaded", "tick.std_loaded_ms", "", 0.0, None),
     ("realtime tick, worst lateness, loaded", "tick.worst_late_loaded_ms", "", 0.0, None),
     ("lockstep RTF, simulation alone", "rtf.sim_only", "", 0.0, None),
@@ -186,11 +190,16 @@ def run_sections(
                 kind,
                 loaded=loaded,
             )
+        idle, busy = details["idle"], details["loaded"]
         summary["tick"] = {
-            "std_ms": details["idle"]["std_ms"],
-            "worst_late_ms": details["idle"]["worst_late_ms"],
-            "std_loaded_ms": details["loaded"]["std_ms"],
-            "worst_late_loaded_ms": details["loaded"]["worst_late_ms"],
+            "std_ms": idle["std_ms"],
+            "worst_late_ms": idle["worst_late_ms"],
+            "std_loaded_ms": busy["std_ms"],
+            "worst_late_loaded_ms": busy["worst_late_ms"],
+            "published_std_ms": idle["published"]["std_ms"],
+            "published_worst_late_ms": idle["published"]["worst_late_ms"],
+            "reference_std_ms": (idle["reference_sleep_loop"] or {}).get("std_ms"),
+            "reference_worst_late_ms": (idle["reference_sleep_loop"] or {}).get("worst_late_ms"),
             **details,
         }
     if "lockstep" in sections:

@@ -119,9 +119,11 @@ def node_processes(
     log_dir: Path,
     parameters: dict[str, dict[str, Any]] | None = None,
     env: dict[str, str] | None = None,
+    programs: dict[str, list[str]] | None = None,
 ) -> Iterator[dict[str, subprocess.Popen]]:
     """Start each node as its own process (a session of its own); stop them all on exit with
-    SIGINT, then SIGKILL after 15 s."""
+    SIGINT, then SIGKILL after 15 s. ``programs`` replaces the program of some executables
+    (the ROS arguments are added as for the others)."""
     log_dir.mkdir(parents=True, exist_ok=True)
     processes: dict[str, subprocess.Popen] = {}
     environment = {**os.environ, **(env or {})}
@@ -130,6 +132,8 @@ def node_processes(
             command = node_command(
                 launcher, executable, namespace, (parameters or {}).get(executable, {})
             )
+            if programs and executable in programs:
+                command = [*programs[executable], *command[command.index("--ros-args") :]]
             with open(log_dir / f"{executable}.log", "w") as log:
                 processes[executable] = subprocess.Popen(
                     command,

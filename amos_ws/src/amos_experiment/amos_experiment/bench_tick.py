@@ -1,19 +1,22 @@
 """Tick regularity in realtime mode: the whole graph as processes, the bridge on the wall clock.
 
+The bridge runs as ``amos_experiment.bench_bridge``: the sim_bridge_node class, parameters and
+executor, with the start and end of each tick callback timed inside the process. The tick is
+the start of the callback (what the timer and the executor achieve); a probe also records the
+DDS source timestamp of each ``sensors/aw`` message, the tick's last publication (what a
+subscriber sees: later by the simulation step, and jittered by the step's own variation).
 Alongside runs a plain 14 Hz sleep loop in a process of its own (bench_reference): what any
 loop on this machine achieves at the same moment, so that the machine's share is visible.
 
-The time of each tick is the source timestamp of its ``sensors/aw`` message: stamped by the
-bridge's DDS writer when the bridge publishes it (the last message of the tick), so the figure
-is the bridge's own timing, free of the probe's scheduling. From these times:
+From each series of times:
 - ``std_ms``: the standard deviation of the period between consecutive ticks;
 - ``worst_late_ms``: the largest lateness against the ideal grid of the rate, in phase with the
-  ticks (a constant offset, such as the simulation step that precedes the publishing, is not
-  lateness); ``missed_ticks``: periods with no tick at all (see tick_statistics).
-"""
+  ticks (a constant offset is not lateness); ``missed_ticks``: periods with no tick at all
+  (see tick_statistics)."""
 
 from __future__ import annotations
 
+import sys
 import time
 import uuid
 from collections.abc import Sequence
@@ -28,7 +31,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 from std_msgs.msg import Float32
 
-from amos_experiment import bench_common
+from amos_experiment import bench_bridge, bench_common
 from amos_experiment.bench_common import CONTROLLER, MemoryLog, private_namespace
 
 #: Ticks ignored at the start (the controller's first answers, the first predator attack).
@@ -116,7 +119,10 @@ def realtime(
     probe = TickProbe(context, namespace)
     executor.add_node(probe)
     parameters = {NodeNames.SIM_BRIDGE: {"mode": "realtime", "stop_when_finished": False}}
-    env = {"AMOS_EXECUTOR": executor_kind}
+    log_dir.mkdir(parents=True, exist_ok=True)
+    tick_log = log_dir / "bridge_ticks.txt"
+    env = {"AMOS_EXECUTOR": executor_kind, bench_bridge.LOG_ENV: str(tick_log)}
+    programs = {NodeNames.SIM_BRIDGE: [sys.executable, "-m", "amos_experiment.bench_bridge"]}
     try:
         with (
             bench_common.cpu_burner(loaded),
@@ -127,6 +133,7 @@ def realtime(
                 log_dir,
                 parameters,
                 env,
+                programs,
             ) as running,
         ):
 
@@ -139,19 +146,34 @@ def realtime(
             )
             bench_common.spin_for(executor, WARMUP_S, check)
             probe.reset()
+            window = (time.monotonic_ns(), 0)
             with bench_common.reference_loop("sleep", duration_s) as reference:
                 bench_common.spin_for(executor, duration_s, check)
+            window = (window[0], time.monotonic_ns())
             memory.sample(running)
     finally:
         executor.remove_node(probe)
         probe.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown(context=context)
+    # The bridge's own record: when each tick callback started (the tick) and ended.
+    starts, ends = [], []
+    for line in tick_log.read_text().split("\n") if tick_log.exists() else []:
+        if line.strip():
+            start, end = (int(v) for v in line.split())
+            if window[0] <= start <= window[1]:
+                starts.append(start * 1e-9)
+                ends.append(end * 1e-9)
+    result = tick_statistics(starts)
+    result["clock"] = "start of the bridge's tick callback (timed inside the bridge process)"
+    durations_ms = (np.asarray(ends) - np.asarray(starts)) * 1000.0
+    result["callback_ms"] = bench_common.summary(durations_ms)
+    # What subscribers see: the publication of sensors/aw, the last message of a tick, after
+    # the simulation step (so the step's own jitter adds to it).
     source = [ns * 1e-9 for ns in probe.source_ns]
-    stamped = all(ns > 0 for ns in probe.source_ns)
-    result = tick_statistics(source if stamped else probe.arrival_s)
-    result["clock"] = "bridge publish time (DDS source timestamp)" if stamped else "probe arrival"
-    result["arrival"] = tick_statistics(probe.arrival_s)
+    stamped = bool(source) and all(ns > 0 for ns in probe.source_ns)
+    result["published"] = tick_statistics(source if stamped else probe.arrival_s)
+    result["published"]["clock"] = "DDS source timestamp" if stamped else "probe arrival"
     #: A plain 14 Hz sleep loop run alongside: the machine's floor under the same conditions.
     result["reference_sleep_loop"] = reference.result
     result.update(duration_s=duration_s, loaded=loaded)
