@@ -89,6 +89,10 @@ def tick_statistics(times_s: Sequence[float], rate_hz: float = TICK_RATE_HZ) -> 
         "ticks": int(times.size),
         "mean_period_ms": round(float(periods_ms.mean()), 4),
         "std_ms": round(float(periods_ms.std()), 4),
+        #: 1.4826 x the median absolute deviation: the std a single stall does not dominate.
+        "robust_std_ms": round(
+            float(1.4826 * np.median(np.abs(periods_ms - np.median(periods_ms)))), 4
+        ),
         "min_period_ms": round(float(periods_ms.min()), 3),
         "max_period_ms": round(float(periods_ms.max()), 3),
         "median_late_ms": round(float(np.median(lateness_ms)), 3),
