@@ -70,6 +70,17 @@ def _walked(odom: list, since: int) -> float:
     return odom[-1].pose.pose.position.x - odom[since].pose.pose.position.x
 
 
+def _sim_time(message: Odometry) -> float:
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+def _first_after_restart(odom: list, since: int) -> int | None:
+    for index in range(max(since, 1), len(odom)):
+        if _sim_time(odom[index]) < _sim_time(odom[index - 1]):
+            return index
+    return None
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("victim", ["preprocess_node", "cpg_node", "sim_bridge_node"])
 def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: str) -> None:
@@ -98,10 +109,18 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
     if victim == "sim_bridge_node":
         args += ["-p", "scenario.enabled:=false"]
     node_processes(package, victim, *args)
+    if victim == "sim_bridge_node":
+        # The new bridge starts a new simulation at the origin: odometry still queued from the
+        # old one must not count. Its first message is the one whose sim time goes back.
+        killed_at = len(odom)
+        graph.spin_until(lambda: _first_after_restart(odom, killed_at) is not None, timeout_s=60)
+    # Commands flowing again (driven by the new ticks) before the walk is measured.
     before = len(commands)
     graph.spin_until(lambda: len(commands) > before + 28, timeout_s=60)
     resumed = len(odom) - 1
-    graph.spin_until(lambda: len(odom) > resumed + 28, timeout_s=30)
+    # 3 s of walking at the normal speed (about 0.06 m/s) against 0.02 m when standing; the
+    # margin covers a gait slowed by late commands on a loaded machine.
+    graph.spin_until(lambda: len(odom) > resumed + 42, timeout_s=30)
     assert _walked(odom, resumed) > 0.05  # walking again
     for name, process in processes.items():
         if name != victim:
