@@ -5,7 +5,7 @@
 # realtime tick regularity (idle and with a CPU burner), lockstep real-time factors, the
 # default experiment's wall time and each node's peak memory. Prints a table and a JSON
 # summary, also written to results/bench.json (or FILE). Reports; never fails on a figure.
-# About 5 minutes (--quick: under a minute; --compare-executors: twice as long).
+# About 6 minutes (--quick: about one; --compare-executors: twice as long).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"

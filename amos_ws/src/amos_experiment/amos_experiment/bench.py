@@ -48,10 +48,11 @@ class Durations:
     tick_s: float = 60.0
     sim_ticks: int = 1000
     attacks: int = 6
+    lockstep_repeats: int = 3
 
 
 FULL = Durations()
-QUICK = Durations(latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1)
+QUICK = Durations(latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1, lockstep_repeats=1)
 
 #: (figure, JSON key path, comparison, target, relative to): with a last element, the target is
 #: that multiple of another figure (0.7 x rtf.sim_only). No comparison: reported, no target.
@@ -74,6 +75,8 @@ TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
     ("lockstep RTF, nodes as processes", "rtf.graph_processes", ">=", 0.5, "rtf.sim_only"),
     ("default experiment, wall time (s)", "experiment_wall_s", "<", 30.0, None),
     *((f"peak RSS, {node} (MB)", f"rss_mb.{node}", "<=", 120.0, None) for node in NODES),
+    ("machine: busy loop, longest gap (ms)", "machine.busy_loop.longest_gap_ms", "", 0.0, None),
+    ("machine: busy loop, time lost (%)", "machine.busy_loop.time_lost_percent", "", 0.0, None),
 )
 
 
@@ -203,31 +206,35 @@ def run_sections(
             **details,
         }
     if "lockstep" in sections:
-        # The simulation alone before, between and after the two graph runs: the machine's
-        # speed drifts (other guests), and the median of three is the fairest reference.
-        alone = []
-        runs = {}
-        for label, in_process in (("one_process", True), ("processes", False), (None, None)):
-            say(f"[{kind}] lockstep, simulation alone, {durations.sim_ticks} ticks")
-            alone.append(bench_lockstep.sim_only(durations.sim_ticks))
-            if label is None:
-                break
-            where = "graph in one process" if in_process else "nodes as processes"
-            say(f"[{kind}] lockstep, {where}, {durations.attacks} attacks")
-            out_dir = scratch / f"lockstep-{label}-{kind}"
-            runs[label] = bench_lockstep.graph(
-                durations.attacks, out_dir, in_process, launcher, memory
-            )
-        sim_rtf = float(np.median([a["rtf"] for a in alone]))
+        # The machine's speed drifts (other guests): each of the three is run ``repeats`` times,
+        # interleaved, and the medians are compared.
+        runs: dict[str, list[dict[str, Any]]] = {"sim_only": [], "one_process": [], "processes": []}
+        for repeat in range(durations.lockstep_repeats):
+            count = f"{repeat + 1} of {durations.lockstep_repeats}"
+            say(f"[{kind}] lockstep {count}, simulation alone, {durations.sim_ticks} ticks")
+            runs["sim_only"].append(bench_lockstep.sim_only(durations.sim_ticks))
+            for label, in_process in (("one_process", True), ("processes", False)):
+                where = "graph in one process" if in_process else "nodes as processes"
+                say(f"[{kind}] lockstep {count}, {where}, {durations.attacks} attacks")
+                out_dir = scratch / f"lockstep-{label}-{kind}-{repeat}"
+                runs[label].append(
+                    bench_lockstep.graph(durations.attacks, out_dir, in_process, launcher, memory)
+                )
+
+        def median(label: str, key: str) -> float:
+            return round(float(np.median([run[key] for run in runs[label]])), 3)
+
+        sim_rtf = median("sim_only", "rtf")
         summary["rtf"] = {
-            "sim_only": round(sim_rtf, 2),
-            "graph_one_process": runs["one_process"]["rtf"],
-            "graph_processes": runs["processes"]["rtf"],
-            "ratio_one_process": round(runs["one_process"]["rtf"] / sim_rtf, 3),
-            "ratio_processes": round(runs["processes"]["rtf"] / sim_rtf, 3),
+            "sim_only": sim_rtf,
+            "graph_one_process": median("one_process", "rtf"),
+            "graph_processes": median("processes", "rtf"),
+            "ratio_one_process": round(median("one_process", "rtf") / sim_rtf, 3),
+            "ratio_processes": round(median("processes", "rtf") / sim_rtf, 3),
         }
-        summary["experiment_wall_s"] = runs["processes"]["run_wall_s"]
-        summary["lockstep"] = {"sim_only_runs": alone, **runs}
+        summary["ms_per_tick"] = {label: median(label, "ms_per_tick") for label in runs}
+        summary["experiment_wall_s"] = median("processes", "run_wall_s")
+        summary["lockstep"] = runs
     return summary
 
 

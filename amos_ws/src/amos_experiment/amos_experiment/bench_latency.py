@@ -30,8 +30,8 @@ from std_msgs.msg import Float32
 from amos_experiment import bench_common
 from amos_experiment.bench_common import CONTROLLER, MemoryLog, private_namespace
 
-#: Commands that must come through in a row before the measurement starts (the last hops
-#: may still be matching when the probe first sees the whole chain in the graph).
+#: Answers that must come through before the measurement starts (the last hops may still be
+#: matching when the probe first sees the whole chain in the graph; first calls are slow).
 WARMUP_TICKS = 14
 #: The sound is on for this many ticks of every cycle (the preprocessing sees both levels).
 SOUND_CYCLE_TICKS = (28, 42)
