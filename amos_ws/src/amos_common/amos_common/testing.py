@@ -13,11 +13,10 @@ from typing import Any
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from amos_common.ros import TICK_QOS
+from amos_common.ros import TICK_QOS, make_executor
 
 _counter = itertools.count()
 
@@ -47,7 +46,8 @@ class Graph:
         self.namespace = namespace or unique_namespace()
         self.context = Context()
         rclpy.init(context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        # The executor the nodes use in production (AMOS_EXECUTOR), so tests exercise it.
+        self.executor = make_executor(self.context)
         self.nodes: list[Node] = []
 
     def add(self, node_class: Callable[..., Node], **parameters: Any) -> Any:
