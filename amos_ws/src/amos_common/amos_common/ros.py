@@ -300,14 +300,22 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
             raise
         # Ctrl-C or SIGTERM arrived while the node was being built: a clean stop all the same.
     finally:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            if executor is not None:
-                executor.remove_node(node)
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown()
+        tear_down(executor, [node] if node is not None else [])
     return exit_code
+
+
+def tear_down(
+    executor: Executor | None, nodes: Sequence[Node], context: Context | None = None
+) -> None:
+    """Close (where a node has ``close()``), remove and destroy ``nodes``, last first; then shut
+    the executor and the context down."""
+    for node in reversed(nodes):
+        close = getattr(node, "close", None)
+        if close is not None:
+            close()
+        if executor is not None:
+            executor.remove_node(node)
+        node.destroy_node()
+    if executor is not None:
+        executor.shutdown()
+    rclpy.try_shutdown(context=context)

@@ -16,7 +16,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from amos_common.ros import TICK_QOS, make_executor
+from amos_common.ros import TICK_QOS, make_executor, tear_down
 
 _counter = itertools.count()
 
@@ -75,14 +75,7 @@ class Graph:
             self.executor.spin_once(timeout_sec=0.01)
 
     def close(self) -> None:
-        for node in reversed(self.nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            self.executor.remove_node(node)
-            node.destroy_node()
-        self.executor.shutdown()
-        rclpy.try_shutdown(context=self.context)
+        tear_down(self.executor, self.nodes, self.context)
 
 
 class Probe(Node):

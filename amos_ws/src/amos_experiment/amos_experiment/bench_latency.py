@@ -21,7 +21,7 @@ from typing import Any
 
 import rclpy
 from amos_common.names import TICK_RATE_HZ, Topics
-from amos_common.ros import TICK_QOS, make_executor
+from amos_common.ros import TICK_QOS, make_executor, tear_down
 from rclpy.context import Context
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -137,14 +137,7 @@ def one_process(duration_s: float, executor_kind: str | None = None) -> dict[str
             executor.add_node(node)
         return _measure(executor, probe, duration_s)
     finally:
-        for node in reversed(nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, nodes, context)
 
 
 def processes(
@@ -175,10 +168,7 @@ def processes(
             memory.sample(running)
             return result
     finally:
-        executor.remove_node(probe)
-        probe.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, [probe], context)
 
 
 #: The relays' topics: the probe publishes the first and times the last.
@@ -262,8 +252,5 @@ def transport_floor(duration_s: float, log_dir: Path, executor_kind: str) -> dic
             except subprocess.TimeoutExpired:
                 relay.kill()
                 relay.wait()
-        executor.remove_node(probe)
-        probe.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, [probe], context)
     return result

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
-from amos_common.ros import TICK_QOS, make_executor
+from amos_common.ros import TICK_QOS, make_executor, tear_down
 from rclpy.context import Context
 from rclpy.node import Node
 from std_msgs.msg import Float32
@@ -156,10 +156,7 @@ def realtime(
             window = (window[0], time.monotonic_ns())
             memory.sample(running)
     finally:
-        executor.remove_node(probe)
-        probe.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, [probe], context)
     # The bridge's own record: when each tick callback started (the tick) and ended.
     starts, ends = [], []
     for line in tick_log.read_text().split("\n") if tick_log.exists() else []:

@@ -27,7 +27,7 @@ from typing import Any
 import rclpy
 from ament_index_python.packages import get_package_prefix
 from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
-from amos_common.ros import make_executor
+from amos_common.ros import make_executor, tear_down
 from rclpy.context import Context
 from rclpy.executors import Executor
 from rclpy.parameter import Parameter
@@ -251,14 +251,7 @@ def run(
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
-        for node in [*nodes, recorder]:
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, [recorder, *nodes], context)  # the recorder last
     if not recorder.table.rows:
         raise RuntimeError(f"no tick was recorded; see the node logs in {out_dir}")
     columns = {name: recorder.table.column(name) for name in recorder.table.rows[0]}
