@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -13,6 +14,7 @@ import pytest
 from amos_common.names import TICK_RATE_HZ, Topics
 from amos_experiment.run_experiment import ExperimentConfig, run
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
 SHORT_SCENARIO = {"scenario.max_attack_s": 25.0, "scenario.pause_s": 1.0}
@@ -47,7 +49,35 @@ def test_lockstep_results_are_the_same_under_load(tmp_path: Path, request) -> No
         ), column
 
 
-def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(graph, node_processes, busy_core):
+#: Windows of realtime ticks measured before giving up on a machine that keeps stalling.
+WINDOWS = 3
+WINDOW_TICKS = 5 * TICK_RATE_HZ
+GRAPH = (
+    ("amos_preprocess", "preprocess_node"),
+    ("amos_learning", "ico_node"),
+    ("amos_cpg", "cpg_node"),
+)
+
+
+def _machine_reference(seconds: float) -> subprocess.Popen:
+    """A plain 14 Hz sleep loop without ROS, run alongside: what the machine itself allows."""
+    command = [sys.executable, "-m", "amos_experiment.bench_reference", "sleep", f"{seconds:g}"]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+
+
+def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
+    graph, node_processes, busy_core, tmp_path: Path
+) -> None:
+    """The whole graph as processes, the bridge in realtime, a burner on the other core: no
+    tick later than one period, and a joint command for every tick.
+
+    A virtual machine's host sometimes takes the CPU away for tens of milliseconds; a plain
+    sleep loop running alongside sees that too. A window in which the sleep loop itself was
+    half a period late says nothing about the graph and is measured again."""
+    weights = tmp_path / "rho1.json"
+    for package, executable in GRAPH:
+        extra = ["-p", f"weight_file:={weights}"] if executable == "ico_node" else []
+        node_processes(package, executable, "-r", f"__ns:={graph.namespace}", *extra)
     node_processes(
         "amos_sim_bridge",
         "sim_bridge_node",
@@ -61,9 +91,27 @@ def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(graph, node_proce
     probe = graph.probe()
     arrivals: list[float] = []
     probe.create_subscription(Clock, Topics.CLOCK, lambda _: arrivals.append(time.monotonic()), 100)
-    graph.spin_until(lambda: len(arrivals) >= 5 * TICK_RATE_HZ + 1, timeout_s=30)
+    commands = probe.record(Topics.JOINT_COMMANDS, JointState)
+    graph.spin_until(lambda: len(commands) >= TICK_RATE_HZ, timeout_s=60)  # the graph runs
     period = 1.0 / TICK_RATE_HZ
-    times = np.asarray(arrivals[1:])  # the first tick may come at any phase
-    lateness = times - (times[0] + period * np.arange(times.size))
-    assert lateness.max() < period, f"a tick came {lateness.max() * 1e3:.1f} ms late"
+    stalls = []
+    for _ in range(WINDOWS):
+        first, first_command = len(arrivals), len(commands)
+        reference = _machine_reference(WINDOW_TICKS * period)
+        graph.spin_until(lambda first=first: len(arrivals) > first + WINDOW_TICKS, timeout_s=30)
+        machine_late_ms = json.loads(reference.communicate(timeout=30)[0])["worst_late_ms"]
+        # The first tick of the window may come at any phase: the grid starts from it.
+        times = np.asarray(arrivals[first + 1 :])
+        lateness = times - (times[0] + period * np.arange(times.size))
+        answered = len(commands) - first_command
+        if lateness.max() < period or machine_late_ms < 0.5 * period * 1e3:
+            break
+        stalls.append((round(lateness.max() * 1e3, 1), machine_late_ms))
+    else:
+        pytest.fail(f"the machine stalled in every window (tick, sleep loop late, ms): {stalls}")
+    assert lateness.max() < period, (
+        f"a tick came {lateness.max() * 1e3:.1f} ms late while a plain sleep loop was at most "
+        f"{machine_late_ms:.1f} ms late"
+    )
     assert np.mean(np.diff(times)) == pytest.approx(period, rel=0.02)
+    assert answered >= WINDOW_TICKS - 2  # the controller kept up with the ticks
