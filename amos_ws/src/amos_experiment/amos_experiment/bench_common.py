@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -15,16 +14,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from ament_index_python.packages import get_package_prefix
 from amos_common.names import NodeNames
 
-#: Package of each node executable.
-PACKAGES = {
-    NodeNames.PREPROCESS: "amos_preprocess",
-    NodeNames.ICO: "amos_learning",
-    NodeNames.CPG: "amos_cpg",
-    NodeNames.SIM_BRIDGE: "amos_sim_bridge",
-}
+from amos_experiment.node_launch import node_command, start_node, stop_nodes
+
 CONTROLLER = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG)
 
 
@@ -90,27 +83,6 @@ class MemoryLog:
                 self.peaks[name] = max(value, self.peaks.get(name, 0.0))
 
 
-def node_command(
-    launcher: Sequence[str], executable: str, namespace: str, parameters: dict[str, Any]
-) -> list[str]:
-    """The command line that starts one node as ``ros2 run`` would (or through ``launcher``)."""
-    package = PACKAGES[executable]
-    if launcher:
-        program = [*launcher, package, executable]
-    else:
-        program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
-    command = [*program, "--ros-args", "-r", f"__ns:={namespace}"]
-    for name, value in parameters.items():
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, str):
-            text = f"'{value}'"
-        else:
-            text = repr(value)
-        command += ["-p", f"{name}:={text}"]
-    return command
-
-
 @contextlib.contextmanager
 def node_processes(
     launcher: Sequence[str],
@@ -134,27 +106,12 @@ def node_processes(
             )
             if programs and executable in programs:
                 command = [*programs[executable], *command[command.index("--ros-args") :]]
-            with open(log_dir / f"{executable}.log", "w") as log:
-                processes[executable] = subprocess.Popen(
-                    command,
-                    stdout=log,
-                    stderr=subprocess.STDOUT,
-                    start_new_session=True,
-                    env=environment,
-                )
+            processes[executable] = start_node(
+                command, log_dir / f"{executable}.log", env=environment
+            )
         yield processes
     finally:
-        for process in processes.values():
-            if process.poll() is None:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(process.pid, signal.SIGINT)
-        for process in processes.values():
-            try:
-                process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
+        stop_nodes(processes.values())
 
 
 def check_alive(processes: dict[str, subprocess.Popen], log_dir: Path) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -29,6 +28,7 @@ from std_msgs.msg import Float32
 
 from amos_experiment import bench_common
 from amos_experiment.bench_common import CONTROLLER, MemoryLog, private_namespace
+from amos_experiment.node_launch import start_node, stop_nodes
 
 #: Answers that must come through before the measurement starts (the last hops may still be
 #: matching when the probe first sees the whole chain in the graph; first calls are slow).
@@ -237,20 +237,9 @@ def transport_floor(duration_s: float, log_dir: Path, executor_kind: str) -> dic
         for i, (source, target) in enumerate(itertools.pairwise(FLOOR_TOPICS)):
             command = [sys.executable, "-m", "amos_experiment.bench_relay", source, target]
             command += ["--ros-args", "-r", f"__ns:={namespace}"]
-            with open(log_dir / f"relay{i}.log", "w") as log:
-                relays.append(
-                    subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
-                )
+            relays.append(start_node(command, log_dir / f"relay{i}.log", env=env))
         result = _measure(executor, probe, duration_s)
     finally:
-        for relay in relays:
-            if relay.poll() is None:
-                relay.send_signal(signal.SIGINT)
-        for relay in relays:
-            try:
-                relay.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                relay.kill()
-                relay.wait()
+        stop_nodes(relays)
         tear_down(executor, [probe], context)
     return result

@@ -25,23 +25,18 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
 from amos_common.ros import make_executor, tear_down
 from rclpy.context import Context
 from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 
-from amos_experiment import figure, metrics
+from amos_experiment import figure, metrics, node_launch
 from amos_experiment.recorder_node import RecorderNode
 
 PROFILES = ("escape", "paper")
-EXECUTABLES = (
-    ("amos_preprocess", NodeNames.PREPROCESS),
-    ("amos_learning", NodeNames.ICO),
-    ("amos_cpg", NodeNames.CPG),
-    ("amos_sim_bridge", NodeNames.SIM_BRIDGE),
-)
+#: The graph's nodes, in the order they start (the simulation, which owns the tick, last).
+EXECUTABLES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
 #: What the recorder must hear from the controller before the simulation may start.
 CONTROLLER_TOPICS = (Topics.CS, Topics.US, Topics.RHO1, Topics.V, Topics.JOINT_COMMANDS)
 #: Progress is printed at each attack change and at least this often (simulated seconds).
@@ -126,12 +121,9 @@ class Supervisor:
         self.processes[executable].wait()
 
     def restart(self, executable: str) -> None:
-        package = dict((exe, pkg) for pkg, exe in EXECUTABLES)[executable]
         parameters = self._config.node_parameters(self._out_dir)
         self.processes.update(
-            _start_processes(
-                self._config, parameters, self._out_dir, ((package, executable),), append=True
-            )
+            _start_processes(self._config, parameters, self._out_dir, (executable,), append=True)
         )
         self.stopped.discard(executable)
 
@@ -240,17 +232,7 @@ def run(
         _spin_until_finished(executor, recorder, config, out, alive)
         wall = time.monotonic() - started
     finally:
-        # Each node runs in a session of its own: signal the whole group, so that a launcher
-        # that does not exec (ros2 run on an installed ROS) passes the stop on.
-        for process in processes.values():
-            if process.poll() is None:
-                os.killpg(process.pid, signal.SIGINT)
-        for process in processes.values():
-            try:
-                process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
+        node_launch.stop_nodes(processes.values())
         tear_down(executor, [recorder, *nodes], context)  # the recorder last
     if not recorder.table.rows:
         raise RuntimeError(f"no tick was recorded; see the node logs in {out_dir}")
@@ -286,7 +268,7 @@ def _start_in_process(
     context: Context,
     config: ExperimentConfig,
     parameters: dict[str, dict[str, Any]],
-    executables: tuple[tuple[str, str], ...],
+    executables: tuple[str, ...],
 ) -> list[Any]:
     from amos_cpg.cpg_node import CpgNode
     from amos_learning.ico_node import IcoNode
@@ -301,46 +283,26 @@ def _start_in_process(
     }
     return [
         _make_node(classes[name], context, config.namespace, parameters[name])
-        for _, name in executables
+        for name in executables
     ]
-
-
-def _ros_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f"'{value}'"
-    return repr(value)
 
 
 def _start_processes(
     config: ExperimentConfig,
     parameters: dict[str, dict[str, Any]],
     out_dir: Path,
-    executables: tuple[tuple[str, str], ...],
+    executables: tuple[str, ...],
     append: bool = False,
 ) -> dict[str, subprocess.Popen]:
     processes = {}
-    for package, executable in executables:
+    for executable in executables:
         launcher = config.launchers.get(executable, config.launcher)
-        if launcher:
-            program = [*launcher, package, executable]
-        else:
-            program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
-        command = [
-            *program,
-            "--ros-args",
-            "-r",
-            f"__ns:={config.namespace}",
-        ]
-        for name, value in parameters[executable].items():
-            command += ["-p", f"{name}:={_ros_value(value)}"]
-        # A restarted node appends to its log, so that the first run's output is kept.
-        log = open(out_dir / f"{executable}.log", "a" if append else "w")
-        processes[executable] = subprocess.Popen(
-            command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        command = node_launch.node_command(
+            launcher, executable, config.namespace, parameters[executable]
         )
-        log.close()
+        processes[executable] = node_launch.start_node(
+            command, out_dir / f"{executable}.log", append=append
+        )
     return processes
 
 

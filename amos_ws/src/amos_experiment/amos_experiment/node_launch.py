@@ -1,0 +1,84 @@
+"""Node processes started as ``ros2 run`` starts them, each in a session of its own, and stopped.
+
+Used by the experiment runner and the benchmarks alike.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from ament_index_python.packages import get_package_prefix
+from amos_common.names import NodeNames
+
+#: Package of each node executable.
+PACKAGES = {
+    NodeNames.PREPROCESS: "amos_preprocess",
+    NodeNames.ICO: "amos_learning",
+    NodeNames.CPG: "amos_cpg",
+    NodeNames.SIM_BRIDGE: "amos_sim_bridge",
+}
+#: Seconds a node has to stop after SIGINT before it is killed.
+STOP_TIMEOUT_S = 15.0
+
+
+def ros_value(value: Any) -> str:
+    """``value`` as written after ``-p NAME:=`` on a ROS command line."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f"'{value}'"
+    return repr(value)
+
+
+def node_command(
+    launcher: Sequence[str], executable: str, namespace: str, parameters: dict[str, Any]
+) -> list[str]:
+    """The command line that starts one node as ``ros2 run`` would: ``launcher PKG EXE``, or,
+    with no launcher, lib/PKG/EXE under the package's ament prefix; then its ROS arguments."""
+    package = PACKAGES[executable]
+    if launcher:
+        program = [*launcher, package, executable]
+    else:
+        program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
+    command = [*program, "--ros-args", "-r", f"__ns:={namespace}"]
+    for name, value in parameters.items():
+        command += ["-p", f"{name}:={ros_value(value)}"]
+    return command
+
+
+def start_node(
+    command: Sequence[str],
+    log_path: Path,
+    *,
+    append: bool = False,
+    env: dict[str, str] | None = None,
+) -> subprocess.Popen:
+    """Start ``command`` in a session of its own, its output to ``log_path`` (appended to with
+    ``append``, so that a restarted node keeps the first run's output)."""
+    with open(log_path, "a" if append else "w") as log:
+        return subprocess.Popen(
+            list(command), stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env
+        )
+
+
+def stop_nodes(processes: Iterable[subprocess.Popen], timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """SIGINT to the session of each process still running (so that a launcher that does not
+    exec, like ros2 run on an installed ROS, passes it on), then SIGKILL after ``timeout_s``."""
+    processes = list(processes)
+    for process in processes:
+        if process.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGINT)
+    for process in processes:
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
