@@ -37,28 +37,62 @@ WARMUP_TICKS = 14
 SOUND_CYCLE_TICKS = (28, 42)
 
 
-class LatencyProbe(Node):
-    """Publishes the raw AW and IR7 readings once per tick; times each joint command."""
+class TimedProbe(Node):
+    """Sends one message a tick (``_publish``) and times the answer that comes back
+    (``_on_answer``); subclasses say what is sent and where the answer comes from."""
 
-    def __init__(self, context: Context, namespace: str, rate_hz: float = TICK_RATE_HZ) -> None:
+    def __init__(self, name: str, context: Context, namespace: str, rate_hz: float) -> None:
         super().__init__(
-            f"bench_probe_{uuid.uuid4().hex[:6]}",
+            f"{name}_{uuid.uuid4().hex[:6]}",
             namespace=namespace,
             context=context,
             start_parameter_services=False,
         )
         self.period_s = 1.0 / rate_hz
-        self.aw_pub = self.create_publisher(Float32, Topics.AW, TICK_QOS)
-        self.ir7_pub = self.create_publisher(Float32, Topics.IR7, TICK_QOS)
-        self.create_subscription(JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS)
         self.latencies_ms: list[float] = []
-        #: Sends whose command had not come when the next tick was due.
+        #: Sends whose answer had not come when the next tick was due.
         self.missed = 0
-        #: Commands that came with no send pending.
+        #: Answers that came with no send pending.
         self.unmatched = 0
         self._pending: float | None = None
+
+    def chain_ready(self) -> bool:
+        raise NotImplementedError
+
+    def _publish(self) -> None:
+        raise NotImplementedError
+
+    def start(self) -> None:
+        self.create_timer(self.period_s, self._send)
+
+    def reset(self) -> None:
+        self.latencies_ms.clear()
+        self.missed = self.unmatched = 0
+
+    def _send(self) -> None:
+        if self._pending is not None:
+            self.missed += 1
+        self._pending = time.perf_counter()
+        self._publish()
+
+    def _on_answer(self, message: Any) -> None:
+        now = time.perf_counter()
+        if self._pending is None:
+            self.unmatched += 1
+            return
+        self.latencies_ms.append((now - self._pending) * 1000.0)
+        self._pending = None
+
+
+class LatencyProbe(TimedProbe):
+    """Publishes the raw AW and IR7 readings once per tick; times each joint command."""
+
+    def __init__(self, context: Context, namespace: str, rate_hz: float = TICK_RATE_HZ) -> None:
+        super().__init__("bench_probe", context, namespace, rate_hz)
+        self.aw_pub = self.create_publisher(Float32, Topics.AW, TICK_QOS)
+        self.ir7_pub = self.create_publisher(Float32, Topics.IR7, TICK_QOS)
+        self.create_subscription(JointState, Topics.JOINT_COMMANDS, self._on_answer, TICK_QOS)
         self._ticks = 0
-        self._timer = None
 
     def chain_ready(self) -> bool:
         """Every hop of the chain has a publisher and a subscriber, the probe's ends too."""
@@ -71,36 +105,18 @@ class LatencyProbe(Node):
             for t in (Topics.CS, Topics.US, Topics.V)
         )
 
-    def start(self) -> None:
-        self._timer = self.create_timer(self.period_s, self._send)
-
-    def reset(self) -> None:
-        self.latencies_ms.clear()
-        self.missed = self.unmatched = 0
-
-    def _send(self) -> None:
-        if self._pending is not None:
-            self.missed += 1
+    def _publish(self) -> None:
         on_ticks, cycle = SOUND_CYCLE_TICKS
         aw = 0.9 if self._ticks % cycle < on_ticks else 0.05
         self._ticks += 1
-        self._pending = time.perf_counter()
         self.aw_pub.publish(Float32(data=aw))
         self.ir7_pub.publish(Float32(data=0.0))
 
-    def _on_command(self, message: JointState) -> None:
-        now = time.perf_counter()
-        if self._pending is None:
-            self.unmatched += 1
-            return
-        self.latencies_ms.append((now - self._pending) * 1000.0)
-        self._pending = None
-
 
 def _measure(
-    executor: Any, probe: Any, duration_s: float, check: Any = lambda: None
+    executor: Any, probe: TimedProbe, duration_s: float, check: Any = lambda: None
 ) -> dict[str, Any]:
-    """Wait for the chain, let ``probe`` (LatencyProbe or FloorProbe) warm up, then time it."""
+    """Wait for the chain, let ``probe`` warm up, then time it."""
     bench_common.spin_until(executor, probe.chain_ready, 60.0, "discovery of the chain", check)
     probe.start()
     bench_common.spin_until(
@@ -175,22 +191,13 @@ def processes(
 FLOOR_TOPICS = ("floor/in", "floor/a", "floor/b", "floor/out")
 
 
-class FloorProbe(Node):
+class FloorProbe(TimedProbe):
     """Publishes one Float32 a tick into the relay chain and times its arrival at the end."""
 
     def __init__(self, context: Context, namespace: str, rate_hz: float = TICK_RATE_HZ) -> None:
-        super().__init__(
-            f"bench_floor_probe_{uuid.uuid4().hex[:6]}",
-            namespace=namespace,
-            context=context,
-            start_parameter_services=False,
-        )
-        self.period_s = 1.0 / rate_hz
+        super().__init__("bench_floor_probe", context, namespace, rate_hz)
         self.pub = self.create_publisher(Float32, FLOOR_TOPICS[0], TICK_QOS)
-        self.create_subscription(Float32, FLOOR_TOPICS[-1], self._on_out, TICK_QOS)
-        self.latencies_ms: list[float] = []
-        self.missed = self.unmatched = 0
-        self._pending: float | None = None
+        self.create_subscription(Float32, FLOOR_TOPICS[-1], self._on_answer, TICK_QOS)
 
     def chain_ready(self) -> bool:
         if self.pub.get_subscription_count() == 0:
@@ -199,26 +206,8 @@ class FloorProbe(Node):
             self.count_publishers(t) > 0 and self.count_subscribers(t) > 0 for t in FLOOR_TOPICS
         )
 
-    def start(self) -> None:
-        self.create_timer(self.period_s, self._send)
-
-    def reset(self) -> None:
-        self.latencies_ms.clear()
-        self.missed = self.unmatched = 0
-
-    def _send(self) -> None:
-        if self._pending is not None:
-            self.missed += 1
-        self._pending = time.perf_counter()
+    def _publish(self) -> None:
         self.pub.publish(Float32(data=0.5))
-
-    def _on_out(self, message: Float32) -> None:
-        now = time.perf_counter()
-        if self._pending is None:
-            self.unmatched += 1
-            return
-        self.latencies_ms.append((now - self._pending) * 1000.0)
-        self._pending = None
 
 
 def transport_floor(duration_s: float, log_dir: Path, executor_kind: str) -> dict[str, Any]:
