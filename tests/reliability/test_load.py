@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from amos_common.names import TICK_RATE_HZ, Topics
+from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
+from amos_experiment.bench_common import CONTROLLER, cpu_burner, reference_loop
+from amos_experiment.node_launch import PACKAGES
 from amos_experiment.run_experiment import ExperimentConfig, run
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -23,12 +22,8 @@ SHORT_SCENARIO = {"scenario.max_attack_s": 25.0, "scenario.pause_s": 1.0}
 @pytest.fixture
 def busy_core() -> Iterator[None]:
     """Keeps one core busy (this machine has two) for the duration of a test."""
-    burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-    try:
+    with cpu_burner():
         yield
-    finally:
-        burner.kill()
-        burner.wait()
 
 
 def _short_run(tmp_path: Path, name: str) -> dict:
@@ -52,17 +47,6 @@ def test_lockstep_results_are_the_same_under_load(tmp_path: Path, request) -> No
 #: Windows of realtime ticks measured before giving up on a machine that keeps stalling.
 WINDOWS = 3
 WINDOW_TICKS = 5 * TICK_RATE_HZ
-GRAPH = (
-    ("amos_preprocess", "preprocess_node"),
-    ("amos_learning", "ico_node"),
-    ("amos_cpg", "cpg_node"),
-)
-
-
-def _machine_reference(seconds: float) -> subprocess.Popen:
-    """A plain 14 Hz sleep loop without ROS, run alongside: what the machine itself allows."""
-    command = [sys.executable, "-m", "amos_experiment.bench_reference", "sleep", f"{seconds:g}"]
-    return subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
 
 
 def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
@@ -75,9 +59,9 @@ def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
     sleep loop running alongside sees that too. A window in which the sleep loop itself was
     half a period late says nothing about the graph and is measured again."""
     weights = tmp_path / "rho1.json"
-    for package, executable in GRAPH:
-        extra = ["-p", f"weight_file:={weights}"] if executable == "ico_node" else []
-        node_processes(package, executable, "-r", f"__ns:={graph.namespace}", *extra)
+    for executable in CONTROLLER:
+        extra = ["-p", f"weight_file:={weights}"] if executable == NodeNames.ICO else []
+        node_processes(PACKAGES[executable], executable, "-r", f"__ns:={graph.namespace}", *extra)
     node_processes(
         "amos_sim_bridge",
         "sim_bridge_node",
@@ -97,9 +81,11 @@ def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
     stalls = []
     for _ in range(WINDOWS):
         first, first_command = len(arrivals), len(commands)
-        reference = _machine_reference(WINDOW_TICKS * period)
-        graph.spin_until(lambda first=first: len(arrivals) > first + WINDOW_TICKS, timeout_s=30)
-        machine_late_ms = json.loads(reference.communicate(timeout=30)[0])["worst_late_ms"]
+        # A plain 14 Hz sleep loop without ROS alongside: what the machine itself allows.
+        with reference_loop("sleep", WINDOW_TICKS * period) as reference:
+            graph.spin_until(lambda first=first: len(arrivals) > first + WINDOW_TICKS, timeout_s=30)
+        assert reference.result is not None, "the reference sleep loop failed"
+        machine_late_ms = reference.result["worst_late_ms"]
         # The first tick of the window may come at any phase: the grid starts from it.
         times = np.asarray(arrivals[first + 1 :])
         lateness = times - (times[0] + period * np.arange(times.size))

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 from amos_common.names import Topics
-from amos_experiment.run_experiment import ExperimentConfig, Supervisor, run
+from amos_experiment.node_launch import PACKAGES
+from amos_experiment.run_experiment import EXECUTABLES, ExperimentConfig, Supervisor, run
 from amos_learning.ico_node import IcoNode
 from nav_msgs.msg import Odometry
 from node_helpers import ico_outputs, send_tick
@@ -18,12 +19,6 @@ from sensor_msgs.msg import JointState
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph]
 ROOT = Path(__file__).resolve().parents[2]
-GRAPH = (
-    ("amos_preprocess", "preprocess_node"),
-    ("amos_learning", "ico_node"),
-    ("amos_cpg", "cpg_node"),
-    ("amos_sim_bridge", "sim_bridge_node"),
-)
 
 
 @pytest.mark.slow
@@ -58,11 +53,11 @@ def test_ico_node_killed_mid_experiment_resumes_its_weight(tmp_path: Path) -> No
 
 def _start_realtime_graph(node_processes, namespace: str) -> dict:
     processes = {}
-    for package, executable in GRAPH:
+    for executable in EXECUTABLES:
         args = ["-r", f"__ns:={namespace}"]
         if executable == "sim_bridge_node":
             args += ["-p", "scenario.enabled:=false", "-p", "command_timeout_s:=0.5"]
-        processes[executable] = node_processes(package, executable, *args)
+        processes[executable] = node_processes(PACKAGES[executable], executable, *args)
     return processes
 
 
@@ -104,11 +99,10 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
         standing = len(odom) - 1
         graph.spin_until(lambda: len(odom) > standing + 14, timeout_s=30)
         assert abs(_walked(odom, standing)) < 0.02
-    package = dict((exe, pkg) for pkg, exe in GRAPH)[victim]
     args = ["-r", f"__ns:={graph.namespace}"]
     if victim == "sim_bridge_node":
         args += ["-p", "scenario.enabled:=false"]
-    node_processes(package, victim, *args)
+    node_processes(PACKAGES[victim], victim, *args)
     if victim == "sim_bridge_node":
         # The new bridge starts a new simulation at the origin: odometry still queued from the
         # old one must not count. Its first message is the one whose sim time goes back.

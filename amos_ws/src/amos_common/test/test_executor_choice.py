@@ -11,6 +11,7 @@ from amos_common.ros import (
     make_executor,
     run_node,
     spin_forever,
+    tear_down,
 )
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -48,8 +49,5 @@ def test_spin_forever_returns_when_the_context_shuts_down(kind: str) -> None:
         pass
     finally:
         stopper.join()
-        executor.remove_node(node)
-        node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
+        tear_down(executor, [node], context)
     assert not context.ok()
