@@ -36,8 +36,6 @@ from amos_common.names import (
     TAIL_JOINT,
 )
 
-#: Where the generated model lives inside the package source (installed to share/urdf).
-
 
 def _urdf_path() -> Path:
     """urdf/amos.urdf of the source tree, or of the installed package (share/amos_sim_bridge)."""
@@ -52,6 +50,7 @@ def _urdf_path() -> Path:
         return source
 
 
+#: The generated model (urdf/ in the package source; installed to share/amos_sim_bridge/urdf).
 URDF_PATH = _urdf_path()
 
 BASE_LINK = "body_front"
