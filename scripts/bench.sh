@@ -9,13 +9,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-user_domain="${ROS_DOMAIN_ID:-}"
-"$here/setup.sh"
-amos_activate
-if [ -z "$user_domain" ]; then
-  amos_claim_domain
-fi
-cd "$AMOS_ROOT"
+amos_prepare_run
 scratch="$(mktemp -d /tmp/amos-bench.XXXXXX)"
 trap 'rm -rf "$scratch"' EXIT
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$scratch/ros_log}"

@@ -8,12 +8,6 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-user_domain="${ROS_DOMAIN_ID:-}"
-"$here/setup.sh"
-amos_activate
-if [ -z "$user_domain" ]; then
-  amos_claim_domain
-fi
-cd "$AMOS_ROOT"
+amos_prepare_run
 amos_say "experiment: ROS_DOMAIN_ID=$ROS_DOMAIN_ID (watch live with ROS_DOMAIN_ID=$ROS_DOMAIN_ID ./scripts/echo.sh /amos/learning/rho1)"
 python -m amos_experiment.run_experiment --launcher "$here/ros2run.sh" "$@"

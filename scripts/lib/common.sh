@@ -54,3 +54,15 @@ amos_claim_domain() {
   done
   amos_die "no free ROS_DOMAIN_ID in 101..232"
 }
+
+# What a run needs: set up when needed, activate, and a ROS_DOMAIN_ID of its own unless the
+# user chose one (the id must be read before activation, which defaults it).
+amos_prepare_run() {
+  local user_domain="${ROS_DOMAIN_ID:-}"
+  "$AMOS_ROOT/scripts/setup.sh"
+  amos_activate
+  if [ -z "$user_domain" ]; then
+    amos_claim_domain
+  fi
+  cd "$AMOS_ROOT"
+}
