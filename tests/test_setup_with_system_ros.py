@@ -24,6 +24,17 @@ ROOT = Path(__file__).resolve().parents[1]
 #: the "fresh shell" the stand-in is sourced in.
 LEAKED = ("VIRTUAL_ENV", "AMENT_PREFIX_PATH", "PYTHONPATH", "LD_LIBRARY_PATH", "CMAKE_PREFIX_PATH")
 KEPT = ("ROS_LOG_DIR", "ROS_AUTOMATIC_DISCOVERY_RANGE")
+#: Run with the project's python: where rclpy comes from, and the ROS wheels in its own venv.
+WHERE_IS_RCLPY = """\
+import importlib.metadata
+import sysconfig
+
+import rclpy
+
+print(rclpy.__file__)
+own = importlib.metadata.distributions(path=[sysconfig.get_paths()["purelib"]])
+print(sorted(d.name for d in own if d.name.startswith("ros-jazzy")))
+"""
 
 
 def _fresh_shell_env() -> dict[str, str]:
@@ -110,19 +121,14 @@ def test_setup_and_experiment_use_a_sourced_ros_installation(tmp_path: Path) -> 
     assert "ROS 2 Jazzy is sourced" in output
     venv_config = (project / ".venv" / "pyvenv.cfg").read_text()
     assert "include-system-site-packages = true" in venv_config
-    where = (
-        _run(
-            sourced + "source scripts/activate.sh >/dev/null && python -c "
-            "'import rclpy, importlib.metadata as m; print(rclpy.__file__); "
-            'print([d.name for d in m.distributions(path=[__import__("sysconfig").get_paths()'
-            '["purelib"]]) if d.name.startswith("ros-jazzy")])\'',
-            project,
-            env,
-            120,
-        )
-        .strip()
-        .splitlines()
-    )
+    where_script = tmp_path / "where_is_rclpy.py"
+    where_script.write_text(WHERE_IS_RCLPY)
+    where = _run(
+        sourced + f"source scripts/activate.sh >/dev/null 2>&1 && python {where_script}",
+        project,
+        env,
+        120,
+    ).splitlines()
     assert where[-2].startswith(str(tmp_path / "ros")), where  # rclpy of the sourced install
     assert where[-1] == "[]", where  # and no ROS wheel of its own in the project's venv
 
