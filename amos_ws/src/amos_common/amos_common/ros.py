@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -22,6 +23,7 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 #: Per-tick data: reliable, so that lockstep never loses a tick; the queue is deep enough
 #: (7 s at 14 Hz) that a recorder falling behind under load catches up without losing data.
@@ -230,8 +232,10 @@ def finite_or_none(value: float) -> float | None:
 EXECUTOR_ENV = "AMOS_EXECUTOR"
 EXECUTORS = ("events", "single")
 DEFAULT_EXECUTOR = "events"
-#: spin_once timeout of :func:`spin_forever` (s): only bounds how often the loop re-checks.
-SPIN_PERIOD_S = 1.0
+#: spin_once timeout of :func:`spin_forever` (s): how long a stop request (SIGINT, SIGTERM)
+#: may wait before the loop sees it. An idle ico_node used 0.17 / 0.27 / 0.57 % of a core
+#: with 1 / 0.25 / 0.1 s.
+SPIN_PERIOD_S = 0.25
 
 
 def executor_kind(kind: str | None = None) -> str:
@@ -259,48 +263,86 @@ def make_executor(context: Context | None = None, kind: str | None = None) -> Ex
     return SingleThreadedExecutor(context=context)
 
 
-def spin_forever(executor: Executor, context: Context | None = None) -> None:
-    """Spin until the context shuts down (Ctrl-C, SIGTERM, rclpy.shutdown).
+def spin_forever(
+    executor: Executor,
+    context: Context | None = None,
+    stop_requested: Callable[[], bool] = lambda: False,
+) -> None:
+    """Spin until the context shuts down or ``stop_requested()`` is true.
 
     A loop of ``spin_once`` rather than ``spin()``: rclpy 7.1's EventsExecutor.spin() polls (about
     40 % of a core while idle) and does not return when the context shuts down; its spin_once
     blocks quietly and raises ExternalShutdownException like the other executors."""
     context = context or executor.context
-    while context.ok():
+    while context.ok() and not stop_requested():
         executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+
+
+class StopSignals:
+    """SIGINT and SIGTERM, while installed, only record that a stop was asked for.
+
+    They replace rclpy's own handlers, which shut the context down at once from another thread:
+    that can fall while the node is still being built (its next create_* call fails) or while
+    the EventsExecutor registers the node's callbacks, and a half-registered callback aborts the
+    process when the executor is destroyed ("Destroying callback manager with callbacks
+    remaining", exit -6). With these the main thread finishes what it is doing, then tears the
+    node down and shuts the context down itself, in that order. Install from the main thread.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.received: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> StopSignals:
+        for signum in self.SIGNALS:
+            self._previous[signum] = signal.signal(signum, self._on_signal)
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
+
+    def requested(self) -> bool:
+        return self.received is not None
+
+    def _on_signal(self, signum: int, _frame: object) -> None:
+        self.received = signum
 
 
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Initialise rclpy, spin one node until Ctrl-C or SIGTERM, and shut down cleanly.
 
-    The executor is chosen by $AMOS_EXECUTOR (see :data:`EXECUTOR_ENV`)."""
+    The executor is chosen by $AMOS_EXECUTOR (see :data:`EXECUTOR_ENV`); the signals are
+    handled by :class:`StopSignals`."""
     try:
         kind = executor_kind()
     except ValueError as error:
         rclpy.logging.get_logger("amos").fatal(str(error))
         return 2
-    rclpy.init(args=args)
-    node = None
-    executor = None
-    exit_code = 0
-    try:
-        node = node_factory()
-        executor = make_executor(kind=kind)
-        executor.add_node(node)
-        spin_forever(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as error:
-        # Invalid start-up parameters: a clear message, no traceback.
-        logger = node.get_logger() if node is not None else rclpy.logging.get_logger("amos")
-        logger.fatal(str(error))
-        exit_code = 2
-    except Exception:
-        if rclpy.ok():
-            raise
-        # Ctrl-C or SIGTERM arrived while the node was being built: a clean stop all the same.
-    finally:
-        tear_down(executor, [node] if node is not None else [])
+    with StopSignals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = None
+        executor = None
+        exit_code = 0
+        try:
+            node = node_factory()
+            executor = make_executor(kind=kind)
+            executor.add_node(node)
+            spin_forever(executor, stop_requested=stop.requested)
+            if stop.received is not None:
+                node.get_logger().info(f"{signal.Signals(stop.received).name}: stopping")
+        except ExternalShutdownException:
+            pass  # rclpy.shutdown() called from a callback
+        except ValueError as error:
+            # Invalid start-up parameters: a clear message, no traceback.
+            logger = node.get_logger() if node is not None else rclpy.logging.get_logger("amos")
+            logger.fatal(str(error))
+            exit_code = 2
+        finally:
+            tear_down(executor, [node] if node is not None else [])
     return exit_code
 
 

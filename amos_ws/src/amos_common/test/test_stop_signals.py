@@ -1,0 +1,75 @@
+"""SIGINT and SIGTERM stop a node through run_node's main thread, never half-way.
+
+rclpy's own handlers shut the context down the moment the signal arrives, from another thread.
+A signal during construction then made the node's next create_* call fail, and one while the
+EventsExecutor was registering the node's callbacks aborted the process at exit (CI saw
+"Destroying callback manager with callbacks remaining", exit -6). The second window is too
+narrow to hit on purpose; the first is the same cause and can be hit every time, by a node
+that signals itself while it is being built.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from amos_common.ros import StopSignals
+from amos_common.testing import unique_namespace
+
+NODE_THAT_SIGNALS_ITSELF = textwrap.dedent(
+    """
+    import os, signal, sys, time
+    from amos_common.ros import run_node
+    from rclpy.node import Node
+    from std_msgs.msg import Float32
+    from std_srvs.srv import Trigger
+
+    class SignalledWhileBuilt(Node):
+        def __init__(self):
+            super().__init__("signalled_while_built", namespace=sys.argv[2])
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+            time.sleep(0.5)  # time enough for any handler thread to shut the context down
+            for index in range(10):
+                self.create_subscription(Float32, f"in{index}", lambda message: None, 10)
+                self.create_publisher(Float32, f"out{index}", 10)
+            self.create_service(Trigger, "~/trigger", lambda request, response: response)
+            print("built", flush=True)
+
+        def close(self):
+            print("closed", flush=True)
+
+    raise SystemExit(run_node(SignalledWhileBuilt))
+    """
+)
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("executor", ["events", "single"])
+def test_a_signal_while_the_node_is_built_stops_it_after_it_is_built(
+    signal_name: str, executor: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("AMOS_EXECUTOR", executor)
+    completed = subprocess.run(
+        [sys.executable, "-c", NODE_THAT_SIGNALS_ITSELF, signal_name, unique_namespace()],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=60,
+    )
+    output = completed.stdout
+    assert completed.returncode == 0, output
+    assert "Traceback" not in output, output
+    assert output.index("built") < output.index(f"{signal_name}: stopping"), output
+    assert output.index(f"{signal_name}: stopping") < output.index("closed"), output
+
+
+def test_stop_signals_record_the_signal_and_restore_the_handlers() -> None:
+    before = {signum: signal.getsignal(signum) for signum in StopSignals.SIGNALS}
+    with StopSignals() as stop:
+        assert not stop.requested()
+        signal.raise_signal(signal.SIGTERM)
+        assert stop.requested() and stop.received == signal.SIGTERM
+    assert {signum: signal.getsignal(signum) for signum in StopSignals.SIGNALS} == before
