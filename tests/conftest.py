@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from amos_common.testing import die_with_parent
+from amos_common.testing import die_with_parent, stack_dump
 
 ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -61,6 +61,8 @@ class NodeProcess:
             try:
                 self.process.wait(timeout_s)
             except subprocess.TimeoutExpired:
+                self._out.write(f"\n[test] still running {timeout_s} s after {signum!r}:\n")
+                self._out.write(stack_dump(self.process.pid))
                 os.killpg(self.process.pid, signal.SIGKILL)
                 self.process.wait()
         self._out.close()

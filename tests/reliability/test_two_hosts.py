@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from amos_common.testing import stack_dump
 from amos_experiment.run_experiment import ExperimentConfig, run
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
@@ -167,5 +168,13 @@ def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts
     finally:
         for process in processes:
             process.terminate()
-        for process in processes:
-            process.wait(timeout=20)
+        stuck = []
+        for process, (_, _, executable, _) in zip(processes, nodes):
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                stuck.append(f"{executable} did not stop on SIGTERM:\n{stack_dump(process.pid)}")
+                process.kill()
+                process.wait()
+                stuck[-1] += f"\nits log:\n{logs[executable].read_text()}"
+        assert not stuck, "\n\n".join(stuck)

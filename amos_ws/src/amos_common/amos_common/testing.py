@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import itertools
 import os
+import shutil
 import signal
+import subprocess
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -32,6 +34,24 @@ def die_with_parent() -> None:
         libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
     except (OSError, AttributeError):
         pass
+
+
+def stack_dump(pid: int) -> str:
+    """The Python and native stacks of process ``pid`` (py-spy), for the report of a test that
+    found it stuck; a note instead where py-spy is missing or may not attach."""
+    py_spy = shutil.which("py-spy")
+    if py_spy is None:
+        return "(no stack: py-spy is not installed)"
+    try:
+        dump = subprocess.run(
+            [py_spy, "dump", "--native", "--pid", str(pid)],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
+    except subprocess.TimeoutExpired:
+        return f"(no stack: py-spy did not finish on pid {pid})"
+    return dump.stdout + dump.stderr
 
 
 def unique_namespace(prefix: str = "amos_test") -> str:
