@@ -9,11 +9,13 @@ import shutil
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from amos_common import ros
 from amos_common.testing import stack_dump
 from amos_experiment.run_experiment import ExperimentConfig, run
 
@@ -168,13 +170,30 @@ def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts
     finally:
         for process in processes:
             process.terminate()
-        stuck = []
-        for process, (_, _, executable, _) in zip(processes, nodes):
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                stuck.append(f"{executable} did not stop on SIGTERM:\n{stack_dump(process.pid)}")
-                process.kill()
-                process.wait()
-                stuck[-1] += f"\nits log:\n{logs[executable].read_text()}"
-        assert not stuck, "\n\n".join(stuck)
+        _assert_stopped(processes, [node[2] for node in nodes], logs)
+
+
+def _assert_stopped(processes: list, executables: list[str], logs: dict[str, Path]) -> None:
+    """Every node stops on SIGTERM. A stop whose middleware teardown hung and was ended by the
+    node's own bound (amos_common.ros.STOP_TIMEOUT_S: stacks, then status 1) is reported as a
+    warning with its stacks, not a failure: what this test checks is the link, and a clean
+    exit is the subject of test_workspace. Once seen in CI here, with the shut-down link's
+    peers (see the README, Reliability)."""
+    stuck = []
+    for process, executable in zip(processes, executables):
+        try:
+            process.wait(timeout=ros.STOP_TIMEOUT_S + 10)
+        except subprocess.TimeoutExpired:
+            stuck.append(f"{executable} did not stop on SIGTERM:\n{stack_dump(process.pid)}")
+            process.kill()
+            process.wait()
+            stuck[-1] += f"\nits log:\n{logs[executable].read_text()}"
+            continue
+        log = logs[executable].read_text()
+        if process.returncode != 0 and "Timeout (" in log:
+            warnings.warn(
+                f"{executable}'s teardown hung and was ended by its bound:\n{log}", stacklevel=2
+            )
+        elif process.returncode != 0:
+            stuck.append(f"{executable} exited with {process.returncode}:\n{log}")
+    assert not stuck, "\n\n".join(stuck)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import math
 import os
 import signal
@@ -312,11 +313,17 @@ class StopSignals:
         self.received = signum
 
 
+#: Seconds a node may take from the end of spinning to the end of its teardown (closing, which
+#: stores rho1 or finishes the recording, then the middleware); past it the process prints the
+#: stacks of all its threads and exits with status 1.
+STOP_TIMEOUT_S = 10.0
+
+
 def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Initialise rclpy, spin one node until Ctrl-C or SIGTERM, and shut down cleanly.
 
     The executor is chosen by $AMOS_EXECUTOR (see :data:`EXECUTOR_ENV`); the signals are
-    handled by :class:`StopSignals`."""
+    handled by :class:`StopSignals`; the stop is bounded by :data:`STOP_TIMEOUT_S`."""
     try:
         kind = executor_kind()
     except ValueError as error:
@@ -342,7 +349,12 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
             logger.fatal(str(error))
             exit_code = 2
         finally:
+            # The last resort of a stop that hangs (a middleware teardown that never returns):
+            # faulthandler's own thread, which needs no GIL, prints every thread's stack and
+            # exits with status 1. Armed once the node stops spinning, whatever the reason.
+            faulthandler.dump_traceback_later(STOP_TIMEOUT_S, exit=True)
             tear_down(executor, [node] if node is not None else [])
+            faulthandler.cancel_dump_traceback_later()
     return exit_code
 
 

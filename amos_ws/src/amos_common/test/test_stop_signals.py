@@ -73,3 +73,37 @@ def test_stop_signals_record_the_signal_and_restore_the_handlers() -> None:
         signal.raise_signal(signal.SIGTERM)
         assert stop.requested() and stop.received == signal.SIGTERM
     assert {signum: signal.getsignal(signum) for signum in StopSignals.SIGNALS} == before
+
+
+NODE_WHOSE_STOP_HANGS = textwrap.dedent(
+    """
+    import os, signal, sys, time
+    import amos_common.ros
+    from rclpy.node import Node
+
+    class HangsWhenClosed(Node):
+        def __init__(self):
+            super().__init__("hangs_when_closed", namespace=sys.argv[1])
+            os.kill(os.getpid(), signal.SIGTERM)
+
+        def close(self):
+            time.sleep(600)  # stands for a teardown that never returns
+
+    amos_common.ros.STOP_TIMEOUT_S = 1.0
+    raise SystemExit(amos_common.ros.run_node(HangsWhenClosed))
+    """
+)
+
+
+def test_a_stop_that_hangs_ends_with_every_stack_and_status_1() -> None:
+    completed = subprocess.run(
+        [sys.executable, "-c", NODE_WHOSE_STOP_HANGS, unique_namespace()],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=60,  # far below the 600 s the stop would otherwise hang for
+    )
+    output = completed.stdout
+    assert completed.returncode == 1, output
+    assert "Timeout (0:00:01)!" in output, output
+    assert "in close" in output and "in tear_down" in output, output
