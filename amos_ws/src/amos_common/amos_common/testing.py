@@ -62,12 +62,13 @@ def unique_namespace(prefix: str = "amos_test") -> str:
 class Graph:
     """Nodes of one test spun together by one executor in a private rclpy context."""
 
-    def __init__(self, namespace: str | None = None) -> None:
+    def __init__(self, namespace: str | None = None, executor_kind: str | None = None) -> None:
         self.namespace = namespace or unique_namespace()
         self.context = Context()
         rclpy.init(context=self.context)
-        # The executor the nodes use in production (AMOS_EXECUTOR), so tests exercise it.
-        self.executor = make_executor(self.context)
+        # By default the executor the nodes use in production (AMOS_EXECUTOR), so that tests
+        # exercise it; "single" for a probe whose callbacks take the MessageInfo.
+        self.executor = make_executor(self.context, kind=executor_kind)
         self.nodes: list[Node] = []
 
     def add(self, node_class: Callable[..., Node], **parameters: Any) -> Any:
