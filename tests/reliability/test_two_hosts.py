@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -16,7 +17,9 @@ from pathlib import Path
 
 import pytest
 from amos_common import ros
+from amos_common.names import NodeNames
 from amos_common.testing import stack_dump
+from amos_experiment.node_launch import node_command, start_node, stop_nodes
 from amos_experiment.run_experiment import ExperimentConfig, run
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
@@ -128,36 +131,20 @@ def _wait_for_log(path: Path, text: str, count: int, timeout_s: float = 60.0) ->
 def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts, tmp_path):
     namespace = f"/cut_{tmp_path.name}"
     env = two_hosts.env()
-    processes = []
+    processes: dict[str, subprocess.Popen] = {}
     logs = {}
     nodes = [
-        (two_hosts.workstation, "amos_preprocess", "preprocess_node", []),
-        (two_hosts.workstation, "amos_learning", "ico_node", []),
-        (two_hosts.workstation, "amos_cpg", "cpg_node", []),
-        (two_hosts.robot, "amos_sim_bridge", "sim_bridge_node", ["-p", "scenario.enabled:=false"]),
+        (two_hosts.workstation, NodeNames.PREPROCESS, {}),
+        (two_hosts.workstation, NodeNames.ICO, {}),
+        (two_hosts.workstation, NodeNames.CPG, {}),
+        (two_hosts.robot, NodeNames.SIM_BRIDGE, {"scenario.enabled": False}),
     ]
     try:
-        for host, package, executable, extra in nodes:
+        for host, executable, parameters in nodes:
             logs[executable] = tmp_path / f"{executable}.log"
-            with open(logs[executable], "w") as log:
-                processes.append(
-                    subprocess.Popen(
-                        two_hosts.on(
-                            host,
-                            ROS2RUN,
-                            package,
-                            executable,
-                            "--ros-args",
-                            "-r",
-                            f"__ns:={namespace}",
-                            *extra,
-                        ),
-                        env=env,
-                        stdout=log,
-                        stderr=subprocess.STDOUT,
-                    )
-                )
-        bridge_log = logs["sim_bridge_node"]
+            command = node_command(two_hosts.on(host, ROS2RUN), executable, namespace, parameters)
+            processes[executable] = start_node(command, logs[executable], env=env)
+        bridge_log = logs[NodeNames.SIM_BRIDGE]
         hold, walk = "holding the standing posture", "walking again"
         _wait_for_log(bridge_log, walk, 1)  # the controller across the link drives it
         _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "down")
@@ -165,35 +152,34 @@ def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts
         _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "up")
         _ip("-n", two_hosts.robot, "route", "replace", "224.0.0.0/4", "dev", two_hosts.robot_link)
         _wait_for_log(bridge_log, walk, 2, timeout_s=120)  # link back: it walks again
-        for process in processes:
+        for process in processes.values():
             assert process.poll() is None
     finally:
-        for process in processes:
-            process.terminate()
-        _assert_stopped(processes, [node[2] for node in nodes], logs)
+        _stop_and_check(processes, logs)
 
 
-def _assert_stopped(processes: list, executables: list[str], logs: dict[str, Path]) -> None:
+def _stop_and_check(processes: dict[str, subprocess.Popen], logs: dict[str, Path]) -> None:
     """Every node stops on SIGTERM. A stop whose middleware teardown hung and was ended by the
     node's own bound (amos_common.ros.STOP_TIMEOUT_S: stacks, then status 1) is reported as a
     warning with its stacks, not a failure: what this test checks is the link, and a clean
     exit is the subject of test_workspace. Once seen in CI here, with the shut-down link's
     peers (see the README, Reliability)."""
+    names = {process.pid: name for name, process in processes.items()}
     stuck = []
-    for process, executable in zip(processes, executables):
-        try:
-            process.wait(timeout=ros.STOP_TIMEOUT_S + 10)
-        except subprocess.TimeoutExpired:
-            stuck.append(f"{executable} did not stop on SIGTERM:\n{stack_dump(process.pid)}")
-            process.kill()
-            process.wait()
-            stuck[-1] += f"\nits log:\n{logs[executable].read_text()}"
-            continue
-        log = logs[executable].read_text()
-        if process.returncode != 0 and "Timeout (" in log:
+
+    def report_stuck(process: subprocess.Popen) -> None:
+        name = names[process.pid]
+        stuck.append(f"{name} did not stop on SIGTERM:\n{stack_dump(process.pid)}")
+
+    stop_nodes(processes.values(), ros.STOP_TIMEOUT_S + 10, signal.SIGTERM, on_stuck=report_stuck)
+    for name, process in processes.items():
+        log = logs[name].read_text()
+        if process.returncode == -signal.SIGKILL:
+            stuck.append(f"{name} was killed; its log:\n{log}")
+        elif process.returncode != 0 and "Timeout (" in log:
             warnings.warn(
-                f"{executable}'s teardown hung and was ended by its bound:\n{log}", stacklevel=2
+                f"{name}'s teardown hung and was ended by its bound:\n{log}", stacklevel=2
             )
         elif process.returncode != 0:
-            stuck.append(f"{executable} exited with {process.returncode}:\n{log}")
+            stuck.append(f"{name} exited with {process.returncode}:\n{log}")
     assert not stuck, "\n\n".join(stuck)

@@ -9,11 +9,12 @@ import contextlib
 import os
 import signal
 import subprocess
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 from ament_index_python.packages import get_package_prefix
+from amos_common import ros
 from amos_common.names import NodeNames
 
 #: Package of each node executable.
@@ -23,8 +24,9 @@ PACKAGES = {
     NodeNames.CPG: "amos_cpg",
     NodeNames.SIM_BRIDGE: "amos_sim_bridge",
 }
-#: Seconds a node has to stop after SIGINT before it is killed.
-STOP_TIMEOUT_S = 15.0
+#: Seconds a node has to stop after SIGINT before it is killed: beyond the bound a node sets
+#: itself (amos_common.ros.STOP_TIMEOUT_S, after which it exits printing its stacks).
+STOP_TIMEOUT_S = ros.STOP_TIMEOUT_S + 5.0
 
 
 def ros_value(value: Any) -> str:
@@ -67,18 +69,26 @@ def start_node(
         )
 
 
-def stop_nodes(processes: Iterable[subprocess.Popen], timeout_s: float = STOP_TIMEOUT_S) -> None:
-    """SIGINT to the session of each process still running (so that a launcher that does not
-    exec, like ros2 run on an installed ROS, passes it on), then SIGKILL after ``timeout_s``."""
+def stop_nodes(
+    processes: Iterable[subprocess.Popen],
+    timeout_s: float = STOP_TIMEOUT_S,
+    signum: int = signal.SIGINT,
+    on_stuck: Callable[[subprocess.Popen], None] | None = None,
+) -> None:
+    """``signum`` to the session of each process still running (so that a launcher that does
+    not exec, like ros2 run on an installed ROS, passes it on), then SIGKILL after
+    ``timeout_s``; ``on_stuck(process)`` is called just before a process is killed."""
     processes = list(processes)
     for process in processes:
         if process.poll() is None:
             with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signal.SIGINT)
+                os.killpg(process.pid, signum)
     for process in processes:
         try:
             process.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
+            if on_stuck is not None:
+                on_stuck(process)
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(process.pid, signal.SIGKILL)
             process.wait()

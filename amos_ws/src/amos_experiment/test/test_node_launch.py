@@ -55,8 +55,10 @@ def test_stop_nodes_kills_a_process_that_ignores_sigint(tmp_path: Path) -> None:
     while "up" not in (tmp_path / "stubborn.log").read_text():  # its SIGINT handler is set
         assert time.monotonic() < deadline and stubborn.poll() is None
         time.sleep(0.01)
-    stop_nodes([stubborn, polite], timeout_s=0.5)
+    stuck: list = []
+    stop_nodes([stubborn, polite], timeout_s=0.5, on_stuck=stuck.append)
     assert polite.returncode != 0 and stubborn.returncode == -9
+    assert stuck == [stubborn]  # told before the kill, and only about the one that was killed
 
 
 def test_a_restarted_node_appends_to_its_log(tmp_path: Path) -> None:
