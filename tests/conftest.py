@@ -19,10 +19,12 @@ os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="amos-ros-log-"))
 
 
 @pytest.fixture
-def graph() -> Iterator[object]:
+def graph(request: pytest.FixtureRequest) -> Iterator[object]:
+    """A test graph; ``@pytest.mark.parametrize("graph", ["single"], indirect=True)`` picks its
+    executor (e.g. the waitset one, for a probe whose callbacks take the MessageInfo)."""
     from amos_common.testing import Graph
 
-    instance = Graph()
+    instance = Graph(executor_kind=getattr(request, "param", None))
     try:
         yield instance
     finally:

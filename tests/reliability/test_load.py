@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
-from amos_common.testing import Graph
 from amos_experiment.bench_common import CONTROLLER, cpu_burner, reference_loop
 from amos_experiment.node_launch import PACKAGES
 from amos_experiment.run_experiment import ExperimentConfig, run
@@ -49,19 +48,11 @@ WINDOWS = 3
 WINDOW_TICKS = 5 * TICK_RATE_HZ
 
 
-@pytest.fixture
-def stamp_graph() -> Iterator[Graph]:
-    """A test graph spun by the waitset executor: its probe reads the DDS source timestamps,
-    which rclpy 7.1's EventsExecutor cannot pass to a callback."""
-    instance = Graph(executor_kind="single")
-    try:
-        yield instance
-    finally:
-        instance.close()
-
-
+# The probe reads the DDS source timestamps, which rclpy 7.1's EventsExecutor cannot pass to
+# a callback: this graph is spun by the waitset executor.
+@pytest.mark.parametrize("graph", ["single"], indirect=True)
 def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
-    stamp_graph, node_processes, busy_core, tmp_path: Path
+    graph, node_processes, busy_core, tmp_path: Path
 ) -> None:
     """The whole graph as processes, the bridge in realtime, a burner on the other core: no
     tick later than one period, and a joint command for every tick.
@@ -71,7 +62,6 @@ def test_realtime_keeps_the_tick_rate_with_the_other_core_busy(
     A virtual machine's host sometimes takes the CPU away for tens of milliseconds; a plain
     sleep loop running alongside sees that too. A window in which the sleep loop itself was
     half a period late says nothing about the graph and is measured again."""
-    graph = stamp_graph
     weights = tmp_path / "rho1.json"
     for executable in CONTROLLER:
         extra = ["-p", f"weight_file:={weights}"] if executable == NodeNames.ICO else []
