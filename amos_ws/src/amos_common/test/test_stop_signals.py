@@ -19,6 +19,19 @@ import pytest
 from amos_common.ros import StopSignals
 from amos_common.testing import unique_namespace
 
+
+def _run_script(script: str, *args: str) -> subprocess.CompletedProcess:
+    """Run ``script`` in a python of its own, stdout and stderr in one stream, in their order.
+    The timeout is far below the 600 s the hanging-stop script would otherwise take."""
+    return subprocess.run(
+        [sys.executable, "-c", script, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=60,
+    )
+
+
 NODE_THAT_SIGNALS_ITSELF = textwrap.dedent(
     """
     import os, signal, sys, time
@@ -52,13 +65,7 @@ def test_a_signal_while_the_node_is_built_stops_it_after_it_is_built(
     signal_name: str, executor: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv("AMOS_EXECUTOR", executor)
-    completed = subprocess.run(
-        [sys.executable, "-c", NODE_THAT_SIGNALS_ITSELF, signal_name, unique_namespace()],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        timeout=60,
-    )
+    completed = _run_script(NODE_THAT_SIGNALS_ITSELF, signal_name, unique_namespace())
     output = completed.stdout
     assert completed.returncode == 0, output
     assert "Traceback" not in output, output
@@ -96,13 +103,7 @@ NODE_WHOSE_STOP_HANGS = textwrap.dedent(
 
 
 def test_a_stop_that_hangs_ends_with_every_stack_and_status_1() -> None:
-    completed = subprocess.run(
-        [sys.executable, "-c", NODE_WHOSE_STOP_HANGS, unique_namespace()],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        timeout=60,  # far below the 600 s the stop would otherwise hang for
-    )
+    completed = _run_script(NODE_WHOSE_STOP_HANGS, unique_namespace())
     output = completed.stdout
     assert completed.returncode == 1, output
     assert "Timeout (0:00:01)!" in output, output
