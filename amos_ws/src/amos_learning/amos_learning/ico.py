@@ -25,11 +25,24 @@ first sample" is taken as 0, so a US that is already on at the first sample coun
 
 Inputs are the binary outputs of the preprocessing, but any value in [0, 1] is accepted; values
 outside [0, 1] are refused, because a negative u1 or a US above 1 would let rho1 shrink or jump.
+
+Input filter (``input_filter``, amos_learning/filters.py): ``none`` (the default) uses the
+inputs as they come, exactly the rule above. ``resonator`` first passes each input x_j through
+ICO's resonator, u_j = x_j * h (Porr & Wörgötter 2006), and applies the same rule, gate and
+output to the filtered u0, u1: the weight change then depends on the CS-to-US interval.
 """
 
 from __future__ import annotations
 
+from amos_common.names import TICK_RATE_HZ
 from amos_common.validation import finite
+
+from amos_learning.filters import (
+    DEFAULT_FILTER_HZ,
+    DEFAULT_FILTER_Q,
+    DEFAULT_INPUT_FILTER,
+    make_filter,
+)
 
 #: The paper's learning rate: one paired US onset adds this much to rho1.
 DEFAULT_MU = 0.35
@@ -68,6 +81,25 @@ class IcoLearner:
         self.learning_enabled = learning_enabled
         self._previous_u0 = 0.0
         self._v = 0.0
+        self.set_input_filter(DEFAULT_INPUT_FILTER)
+
+    def set_input_filter(
+        self,
+        kind: str,
+        filter_hz: float = DEFAULT_FILTER_HZ,
+        filter_q: float = DEFAULT_FILTER_Q,
+        rate_hz: float = TICK_RATE_HZ,
+    ) -> None:
+        """Filter both inputs with ``kind`` (``none`` or ``resonator``, amos_learning.filters),
+        starting from rest; raises ValueError for an unknown kind or invalid filter values."""
+        filters = (make_filter(kind, filter_hz, filter_q, rate_hz) for _ in range(2))
+        self._filter0, self._filter1 = filters
+        self._input_filter = kind
+
+    @property
+    def input_filter(self) -> str:
+        """``none`` or ``resonator``."""
+        return self._input_filter
 
     @property
     def mu(self) -> float:
@@ -117,7 +149,8 @@ class IcoLearner:
 
     @property
     def previous_u0(self) -> float:
-        """The US sample of the last ``step`` (0 before the first step)."""
+        """u0 of the last ``step`` (the US sample, filtered if a filter is set; 0 before the
+        first step)."""
         return self._previous_u0
 
     def step(self, u0: float, u1: float, learn: bool = True) -> float:
@@ -127,8 +160,9 @@ class IcoLearner:
         restart has no previous one, and a US already on then began before the restart.
         Raises ValueError for a non-finite or out-of-range input, leaving the state unchanged.
         """
-        us = _unit_interval("u0 (US)", u0)
-        cs = _unit_interval("u1 (CS)", u1)
+        x0 = _unit_interval("u0 (US)", u0)
+        x1 = _unit_interval("u1 (CS)", u1)
+        us, cs = self._filter0.step(x0), self._filter1.step(x1)
         du0 = us - self._previous_u0
         if learn and self._learning_enabled and du0 > 0.0:
             self._rho1 += self._mu * cs * du0

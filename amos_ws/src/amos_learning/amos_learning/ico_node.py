@@ -27,6 +27,13 @@ from rclpy.node import Node
 from std_msgs.msg import Float32
 from std_srvs.srv import Trigger
 
+from amos_learning.filters import (
+    DEFAULT_FILTER_HZ,
+    DEFAULT_FILTER_Q,
+    DEFAULT_INPUT_FILTER,
+    INPUT_FILTERS,
+    MIN_FILTER_Q,
+)
 from amos_learning.ico import DEFAULT_MU, DEFAULT_RHO0, IcoLearner
 from amos_learning.weight_store import WeightStore
 
@@ -41,6 +48,27 @@ PARAMETERS = (
         "a tick after a longer silence of cs/us is not learned from (stale input)",
         unit="s",
         minimum=0.01,
+    ),
+    ParamSpec(
+        "input_filter",
+        DEFAULT_INPUT_FILTER,
+        "none: the inputs as they come (one paired US onset adds mu); resonator: both inputs "
+        "through ICO's resonator first, so the change depends on the CS-US interval",
+        choices=INPUT_FILTERS,
+    ),
+    ParamSpec(
+        "filter_hz",
+        DEFAULT_FILTER_HZ,
+        "resonance frequency f of the resonator (input_filter resonator), at the 14 Hz tick",
+        unit="Hz",
+        minimum=0.01,
+        maximum=5.0,
+    ),
+    ParamSpec(
+        "filter_q",
+        DEFAULT_FILTER_Q,
+        f"quality factor Q of the resonator; must exceed {MIN_FILTER_Q}",
+        minimum=MIN_FILTER_Q,
     ),
     ParamSpec(
         "weight_file",
@@ -58,6 +86,7 @@ class IcoNode(Node):
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NodeNames.ICO, **node_options)
         self._learner = IcoLearner()
+        self._filter_settings: tuple[str, float, float] | None = None
         self.params = ValidatedParameters(self, PARAMETERS, self._configure)
         self._store = (
             WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
@@ -84,6 +113,16 @@ class IcoNode(Node):
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
 
     def _configure(self, values: dict[str, Any]) -> None:
+        # The filter first: it may refuse the values, and then nothing else may change.
+        wanted = (values["input_filter"], values["filter_hz"], values["filter_q"])
+        if wanted != self._filter_settings:
+            self._learner.set_input_filter(*wanted)
+            if self._filter_settings is not None:
+                self.get_logger().info(
+                    f"input filter now {wanted[0]} (f = {wanted[1]} Hz, Q = {wanted[2]}), "
+                    "starting from rest"
+                )
+            self._filter_settings = wanted
         self._learner.mu = values["mu"]
         self._learner.rho0 = values["rho0"]
         self._learner.learning_enabled = values["learning_enabled"]
