@@ -17,9 +17,13 @@ def described(
     unit: str = "",
     minimum: float | None = None,
     maximum: float | None = None,
+    choices: tuple[str, ...] = (),
 ) -> Any:
-    """A dataclass field with ``default`` whose metadata hold its description, unit and range."""
+    """A dataclass field with ``default`` whose metadata hold its description, unit, range and,
+    for a string, the values it may take."""
     metadata: dict[str, Any] = {"description": description, "unit": unit}
+    if choices:
+        metadata["choices"] = tuple(choices)
     if minimum is not None:
         metadata["minimum"] = minimum
     if maximum is not None:

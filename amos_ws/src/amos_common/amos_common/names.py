@@ -59,7 +59,33 @@ class NodeNames:
     RECORDER = "recorder_node"
 
 
-#: Fields of ``sim/scenario`` (std_msgs/Float32MultiArray), in order.
-SCENARIO_FIELDS = ("attack", "phase", "sound_on", "tone_hz", "finished")
-#: Phases of the predator scenario: ``sim/scenario`` carries the index into this tuple.
-SCENARIO_PHASES = ("waiting", "approach", "retreat", "pause", "finished")
+#: Fields of ``sim/scenario`` (std_msgs/Float32MultiArray), in order. ``protocol`` and
+#: ``ended_by`` carry indices into SCENARIO_PROTOCOLS and ATTACK_ENDINGS; ``approach_speed``
+#: is the current attack's approach speed in m/s.
+SCENARIO_FIELDS = (
+    "attack",
+    "phase",
+    "sound_on",
+    "tone_hz",
+    "finished",
+    "protocol",
+    "ended_by",
+    "approach_speed",
+)
+#: Phases of the predator scenario: ``sim/scenario`` carries the index into this tuple
+#: (``lead``: the speaker sounds at its start point before it moves; appended, so that the
+#: older codes keep their values).
+SCENARIO_PHASES = ("waiting", "approach", "retreat", "pause", "finished", "lead")
+#: Conditioning protocols of the predator scenario (docs/science.md; sim_bridge_node
+#: parameter ``scenario.protocol``).
+SCENARIO_PROTOCOLS = (
+    "delay",
+    "trace",
+    "backward",
+    "unpaired",
+    "cs_only",
+    "us_only",
+    "other_tone",
+)
+#: Why the current or last attack ended (none: it has not ended yet).
+ATTACK_ENDINGS = ("none", "outrun", "caught", "gave_up", "timeout")

@@ -231,6 +231,7 @@ def specs_of(
                 minimum=meta.get("minimum"),
                 maximum=meta.get("maximum"),
                 read_only=read_only,
+                choices=meta.get("choices", ()),
             )
         )
     return specs

@@ -25,9 +25,11 @@ from amos_common.diagnostics import (
 )
 from amos_common.lifecycle import run_node
 from amos_common.names import (
+    ATTACK_ENDINGS,
     DEFAULT_NAMESPACE,
     SCENARIO_FIELDS,
     SCENARIO_PHASES,
+    SCENARIO_PROTOCOLS,
     TICK_RATE_HZ,
     WARN_THROTTLE_S,
     Frames,
@@ -356,7 +358,11 @@ class SimBridgeNode(Node):
                 label="scenario:"
                 + " ".join(SCENARIO_FIELDS)
                 + " phases:"
-                + ",".join(SCENARIO_PHASES),
+                + ",".join(SCENARIO_PHASES)
+                + " protocols:"
+                + ",".join(SCENARIO_PROTOCOLS)
+                + " endings:"
+                + ",".join(ATTACK_ENDINGS),
                 size=len(SCENARIO_FIELDS),
                 stride=len(SCENARIO_FIELDS),
             )
@@ -367,6 +373,9 @@ class SimBridgeNode(Node):
             float(status.sound_on),
             float(status.tone_hz),
             float(status.finished),
+            float(SCENARIO_PROTOCOLS.index(status.protocol)),
+            float(ATTACK_ENDINGS.index(status.ended_by)),
+            float(status.approach_speed_m_s),
         ]
         self._scenario_pub.publish(scenario)
         # The controller's inputs come last so that every other topic of the tick is out first.

@@ -25,7 +25,7 @@ from amos_common.robot import JOINT_NAMES, LEGS
 from amos_common.validation import finite
 
 from amos_sim_bridge.geometry import rotation_matrix
-from amos_sim_bridge.predator import Predator, ScenarioConfig, ScenarioStatus
+from amos_sim_bridge.predator import Predator, ScenarioConfig, ScenarioStatus, scenario_rng
 from amos_sim_bridge.pybullet_io import captured_c_output, load_pybullet
 from amos_sim_bridge.robot_model import (
     BASE_LINK,
@@ -197,7 +197,12 @@ class AmosSimulation:
         self.predator: Predator | None = None
         if scenario is not None:
             self.predator = Predator(
-                self._client, scenario, self._tail_tip, self._heading(), self.tick_s
+                self._client,
+                scenario,
+                self._tail_tip,
+                self._heading(),
+                self.tick_s,
+                rng=scenario_rng(self.seed),
             )
             # The speaker is carried: walls and boxes do not stop it (the IR rays still see it).
             self.world.let_through(self.predator.body)
