@@ -1,7 +1,8 @@
 """What the experiment shows, computed from the per-tick table (pure numpy).
 
 Definitions (also in the README):
-- An attack is the ticks whose scenario attack index is k and whose phase is approach or retreat.
+- An attack is the ticks whose scenario attack index is k and whose phase is lead, approach or
+  retreat.
 - Escaping (fast walking, judged by behaviour, not by v): the robot's forward speed, averaged
   over the last ``ESCAPE_WINDOW_S``, is above the predator's approach speed, so the gap grows.
   (Judging by v would mislead: in the paper profile a v of 0.7 walks the robot backwards.)
@@ -16,6 +17,16 @@ Definitions (also in the README):
   began only after the predator was in range (a reflex escape). None: no escape.
 - Speeds: mean forward speed over ticks where v has stayed below ``NORMAL_V`` (normal) or at or
   above 1 (fast) for ``STEADY_S`` seconds.
+- Timing of the pairing, per attack: ``cs_onset_to_us_s`` = first US onset - the CS onset before
+  it within the attack (the interval T of the learning window; None without both);
+  ``cs_offset_to_us_s`` = first US onset - the CS offset before it when the CS was already off
+  again (a trace gap as the learner saw it; None when the CS was on at the US onset or never on).
+- ``paired_us_onsets``: US onsets with the CS on (the onsets the unfiltered rule learns from).
+- ``ticks_missing``: ticks the recording lacks (the simulated span at the median tick, minus the
+  rows recorded). Not 0 when the recorder could not keep up with the graph (a stalled machine):
+  the run's figures are then not to be trusted (the sweep repeats such runs).
+- When the table has the scenario's per-attack approach speed (``approach_speed``), each attack's
+  escape is judged against it; otherwise against ``escape_speed_m_s``.
 """
 
 from __future__ import annotations
@@ -25,14 +36,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from amos_common.names import SCENARIO_PHASES
+from amos_common.names import ATTACK_ENDINGS, SCENARIO_PHASES
 
 #: About one gait cycle at normal walking (0.66 Hz): the speed swings within a stride.
 ESCAPE_WINDOW_S = 1.6
 NORMAL_V = 0.05
 IR7_IN_RANGE = 0.1
 STEADY_S = 1.5
-_ATTACK_PHASES = (SCENARIO_PHASES.index("approach"), SCENARIO_PHASES.index("retreat"))
+_ATTACK_PHASES = tuple(SCENARIO_PHASES.index(p) for p in ("lead", "approach", "retreat"))
 
 
 def _onsets(signal: np.ndarray) -> np.ndarray:
@@ -73,7 +84,11 @@ def attack_metrics(
     """Per-attack figures; ``escape_speed_m_s`` is the predator's approach speed."""
     data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
     t = data["t"]
-    escaping = _window_mean(data["forward_speed"], t, ESCAPE_WINDOW_S) > escape_speed_m_s
+    threshold = np.full(t.shape, float(escape_speed_m_s))
+    if "approach_speed" in data:
+        known = np.isfinite(data["approach_speed"]) & (data["approach_speed"] > 0)
+        threshold[known] = data["approach_speed"][known]
+    escaping = _window_mean(data["forward_speed"], t, ESCAPE_WINDOW_S) > threshold
     in_attack = np.isin(data["phase"], _ATTACK_PHASES)
     results = []
     for k in sorted({int(a) for a in data["attack"][in_attack] if a >= 1}):
@@ -97,6 +112,10 @@ def attack_metrics(
         reached = t[first + in_range[0]] if in_range.size else t[last]
         distances = data["predator_distance"][window]
         finite = distances[np.isfinite(distances)]
+        cs = data["cs"][window] >= 0.5
+        onset_to_us, offset_to_us = _pairing_timing(t[window], cs, us_onsets - 1)
+        rho1_before = data["rho1"][first - 1] if first > 0 else 0.0
+        ended = data["ended_by"][last] if "ended_by" in data else math.nan
         results.append(
             {
                 "index": k,
@@ -109,9 +128,33 @@ def attack_metrics(
                 "escape_lead_s": None
                 if escape_start is None
                 else round(float(reached - escape_start), 3),
+                "delta_rho1": round(float(data["rho1"][last] - np.nan_to_num(rho1_before)), 6),
+                "paired_us_onsets": int(sum(cs[i - 1] for i in us_onsets)),
+                "cs_onset_to_us_s": onset_to_us,
+                "cs_offset_to_us_s": offset_to_us,
+                "approach_speed_m_s": round(float(threshold[last]), 4),
+                "ended_by": ATTACK_ENDINGS[int(ended)] if math.isfinite(ended) else None,
             }
         )
     return results
+
+
+def _pairing_timing(
+    t: np.ndarray, cs: np.ndarray, us_onsets: np.ndarray
+) -> tuple[float | None, float | None]:
+    """(first US onset - CS onset before it, first US onset - CS offset before it) in one
+    attack's window; ``us_onsets`` are indices into the window."""
+    if us_onsets.size == 0:
+        return None, None
+    at = int(us_onsets[0])
+    before = cs[: at + 1]
+    rises = np.flatnonzero(before[1:] & ~before[:-1]) + 1
+    starts = np.concatenate(([0], rises)) if before.size and before[0] else rises
+    onset = round(float(t[at] - t[starts[-1]]), 3) if starts.size else None
+    if before[-1] or not before.any():
+        return onset, None
+    falls = np.flatnonzero(~before[1:] & before[:-1]) + 1
+    return onset, round(float(t[at] - t[falls[-1]]), 3)
 
 
 def summary(
@@ -122,8 +165,10 @@ def summary(
     seed: int,
     wall_time_s: float,
     escape_speed_m_s: float,
+    conditions: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """metrics.json: per-attack figures and the overall ones."""
+    """metrics.json: per-attack figures and the overall ones; ``conditions`` (e.g. the protocol
+    and the input filter of the run) are added as they are."""
     data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
     attacks = attack_metrics(columns, escape_speed_m_s)
     learned = [a["index"] for a in attacks if a["cs_escape"] and a["us_onsets"] == 0]
@@ -131,6 +176,8 @@ def summary(
     normal = _steady_mask(v, t, v < NORMAL_V)
     fast = _steady_mask(v, t, v >= 1.0)
     sim_time = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    tick = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    expected = round(sim_time / tick) + 1 if tick > 0 else t.size
     return {
         "attacks": attacks,
         "attacks_to_learn": learned[0] if learned else None,
@@ -143,6 +190,14 @@ def summary(
         "profile": profile,
         "mu": mu,
         "seed": seed,
+        "rho1_final": _round(float(data["rho1"][-1]) if t.size else None, 6),
+        "us_onsets_total": sum(a["us_onsets"] for a in attacks),
+        "paired_us_onsets_total": sum(a["paired_us_onsets"] for a in attacks),
+        "cs_escapes": sum(1 for a in attacks if a["cs_escape"] and a["us_onsets"] == 0),
+        "timeouts": sum(1 for a in attacks if a["ended_by"] == "timeout"),
+        "ticks_recorded": int(t.size),
+        "ticks_missing": int(max(expected - t.size, 0)),
+        **dict(conditions or {}),
     }
 
 

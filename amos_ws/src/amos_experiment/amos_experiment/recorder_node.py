@@ -41,7 +41,7 @@ from amos_experiment.bag import (
     transforms_message,
     type_name,
 )
-from amos_experiment.recording import TickTable
+from amos_experiment.recording import TickTable, scenario_columns
 
 #: Every topic of the graph: relative name -> (type, QoS). /clock comes first: the bridge
 #: publishes it first in each tick, and an executor that finds several messages ready takes
@@ -232,8 +232,7 @@ class RecorderNode(Node):
             self._joint_states.append((_cdr_header_stamp_ns(data) or stamp, bytes(data)))
         elif topic == Topics.SCENARIO:
             self.scenario = tuple(deserialize_message(data, Float32MultiArray).data)
-            if len(self.scenario) >= 2:
-                self.table.update(attack=self.scenario[0], phase=self.scenario[1])
+            self.table.update(**scenario_columns(self.scenario))
         if self._bag is not None:
             self._bag.write(self._full_names[topic], stamp, data)
 

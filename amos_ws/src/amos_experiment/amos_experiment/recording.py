@@ -6,6 +6,8 @@ import csv
 import math
 from pathlib import Path
 
+from amos_common.names import SCENARIO_FIELDS
+
 #: Columns of timeseries.csv, in order, with their meaning (also in the README).
 COLUMNS: dict[str, str] = {
     "t": "simulated time of the tick, s",
@@ -23,7 +25,27 @@ COLUMNS: dict[str, str] = {
     "x": "body position x, m",
     "y": "body position y, m",
     "obstacle_distance": "robot (any link) to the nearest wall or box, m (inf in the open world)",
+    "sound_on": "the speaker's sound is playing, 0/1 (sim/scenario)",
+    "approach_speed": "the current attack's approach speed, m/s (sim/scenario)",
+    "ended_by": "why the current or last attack ended, code (sim/scenario)",
 }
+#: The sim/scenario fields the table keeps, by field name -> column.
+SCENARIO_COLUMNS = {
+    "attack": "attack",
+    "phase": "phase",
+    "sound_on": "sound_on",
+    "approach_speed": "approach_speed",
+    "ended_by": "ended_by",
+}
+
+
+def scenario_columns(data: tuple[float, ...]) -> dict[str, float]:
+    """The table's columns from one sim/scenario message (fields it lacks are left out)."""
+    return {
+        column: data[SCENARIO_FIELDS.index(field)]
+        for field, column in SCENARIO_COLUMNS.items()
+        if SCENARIO_FIELDS.index(field) < len(data)
+    }
 
 
 class TickTable:

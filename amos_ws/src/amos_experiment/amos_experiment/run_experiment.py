@@ -1,7 +1,8 @@
 """The learning experiment: run the graph through the predator scenario, then write the report.
 
     python -m amos_experiment.run_experiment [--profile escape|paper] [--compare] [--attacks N]
-        [--mu X] [--seed S] [--realtime] [--out DIR] [--in-process] [--video]
+        [--mu X] [--seed S] [--protocol P] [--input-filter F] [--param EXE:NAME=VALUE ...]
+        [--realtime] [--out DIR] [--in-process] [--video]
         [--world open|arena] [--reactive] [--pattern NAME]
 
 By default the four nodes run as separate processes, started as ``ros2 run`` would start them
@@ -29,9 +30,16 @@ from typing import Any
 
 import rclpy
 from amos_common.lifecycle import make_executor, tear_down
-from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
+from amos_common.names import (
+    DEFAULT_NAMESPACE,
+    SCENARIO_PHASES,
+    SCENARIO_PROTOCOLS,
+    NodeNames,
+    Topics,
+)
 from amos_cpg.cpg import DEFAULT_PROFILE, PROFILES
 from amos_cpg.patterns import DEFAULT_PATTERN, PATTERNS
+from amos_learning.filters import INPUT_FILTERS
 from amos_learning.ico import DEFAULT_MU
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.world import DEFAULT_WORLD, WORLDS
@@ -41,6 +49,7 @@ from rclpy.parameter import Parameter
 
 from amos_experiment import figure, metrics, node_launch, video
 from amos_experiment.recorder_node import RecorderNode
+from amos_experiment.recording import COLUMNS
 
 #: The graph's nodes, in the order they start (the simulation, which owns the tick, last).
 EXECUTABLES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
@@ -65,6 +74,11 @@ class ExperimentConfig:
     reactive: bool = False
     #: Extra sim_bridge_node parameters, e.g. {"scenario.max_attack_s": 20.0}.
     bridge_parameters: dict[str, Any] = field(default_factory=dict)
+    #: Extra ico_node parameters, e.g. {"input_filter": "resonator", "rho1_initial": 0.7}.
+    ico_parameters: dict[str, Any] = field(default_factory=dict)
+    #: End the run at the first attack escaped on the sound alone (for sweeps that only need
+    #: attacks_to_learn); ``attacks`` stays the most it runs.
+    stop_when_learned: bool = False
     #: Starts each node as ``launcher PKG EXE ARGS`` (e.g. scripts/ros2run.sh, or ros2 run);
     #: empty = exec lib/PKG/EXE under the package's ament prefix, as ros2 run does.
     launcher: tuple[str, ...] = ()
@@ -81,13 +95,29 @@ class ExperimentConfig:
         default = ScenarioConfig().approach_speed_m_s
         return float(self.bridge_parameters.get("scenario.approach_speed_m_s", default))
 
+    def conditions(self) -> dict[str, Any]:
+        """What metrics.json records about the run besides profile, mu and seed."""
+        scenario = ScenarioConfig()
+        bridge = self.bridge_parameters
+        return {
+            "protocol": bridge.get("scenario.protocol", scenario.protocol),
+            "attack_end": bridge.get("scenario.attack_end", scenario.attack_end),
+            "input_filter": self.ico_parameters.get("input_filter", "none"),
+            "approach_speed_m_s": self.approach_speed_m_s,
+        }
+
     def node_parameters(self, out_dir: Path) -> dict[str, dict[str, Any]]:
         """Parameters of each node, by executable name. The controller runs on the
         simulation's clock (/clock), so every stamp of the graph is simulated time."""
         sim_time = {"use_sim_time": True}
         return {
             NodeNames.PREPROCESS: {**sim_time},
-            NodeNames.ICO: {**sim_time, "mu": self.mu, "weight_file": str(out_dir / "rho1.json")},
+            NodeNames.ICO: {
+                **sim_time,
+                "mu": self.mu,
+                "weight_file": str(out_dir / "rho1.json"),
+                **self.ico_parameters,
+            },
             NodeNames.CPG: {
                 **sim_time,
                 "profile": self.profile,
@@ -168,6 +198,27 @@ def _progress_printer(config: ExperimentConfig, out: Callable[[str], None]) -> C
     return report
 
 
+def _learned_check(config: ExperimentConfig) -> Callable[[RecorderNode], bool]:
+    """With ``stop_when_learned``: true once an attack that ended was escaped on the sound
+    alone (checked when a pause begins, i.e. once per attack)."""
+    last = {"phase": -1}
+    pause = SCENARIO_PHASES.index("pause")
+
+    def learned(recorder: RecorderNode) -> bool:
+        if not config.stop_when_learned or len(recorder.scenario) < 2:
+            return False
+        phase = int(recorder.scenario[1])
+        began = phase == pause and last["phase"] != pause
+        last["phase"] = phase
+        if not began or not recorder.table.rows:
+            return False
+        columns = {name: recorder.table.column(name) for name in COLUMNS}
+        attacks = metrics.attack_metrics(columns, config.approach_speed_m_s)
+        return bool(attacks) and attacks[-1]["cs_escape"] and attacks[-1]["us_onsets"] == 0
+
+    return learned
+
+
 def _spin_until_finished(
     executor: Executor,
     recorder: RecorderNode,
@@ -176,8 +227,9 @@ def _spin_until_finished(
     alive: Callable[[], str | None] = lambda: None,
 ) -> None:
     report = _progress_printer(config, out)
+    learned = _learned_check(config)
     deadline = time.monotonic() + config.timeout_s
-    while not recorder.finished:
+    while not recorder.finished and not learned(recorder):
         executor.spin_once(timeout_sec=0.1)
         report(recorder)
         problem = alive()
@@ -266,6 +318,7 @@ def run(
         seed=config.seed,
         wall_time_s=wall,
         escape_speed_m_s=config.approach_speed_m_s,
+        conditions=config.conditions(),
     )
     result.update(world=config.world, pattern=config.pattern, reactive=config.reactive)
     if config.world != DEFAULT_WORLD:
@@ -374,8 +427,28 @@ def _print_summary(result: dict[str, Any], out_dir: Path) -> None:
         "pattern",
         "reactive",
         *(key for key in metrics.OBSTACLE_KEYS if key in result),
+        "protocol",
+        "input_filter",
+        "attack_end",
     ):
-        print(f"  {key}: {result[key]}")
+        print(f"  {key}: {result.get(key)}")
+
+
+def parse_parameters(items: list[str]) -> dict[str, dict[str, Any]]:
+    """``EXE:NAME=VALUE`` items (VALUE read as YAML, as ROS reads ``-p``) by executable; only
+    sim_bridge_node and ico_node take extra parameters here."""
+    import yaml
+
+    result: dict[str, dict[str, Any]] = {}
+    for item in items:
+        target, equals, value = item.partition("=")
+        executable, colon, name = target.partition(":")
+        if not equals or not colon or not name:
+            raise ValueError(f"--param wants EXE:NAME=VALUE, got {item!r}")
+        if executable not in (NodeNames.SIM_BRIDGE, NodeNames.ICO):
+            raise ValueError(f"--param: only sim_bridge_node and ico_node, got {executable!r}")
+        result.setdefault(executable, {})[name] = yaml.safe_load(value)
+    return result
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -386,6 +459,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--attacks", type=int, default=defaults.attacks)
     parser.add_argument("--mu", type=float, default=defaults.mu)
     parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument(
+        "--protocol",
+        choices=SCENARIO_PROTOCOLS,
+        default=None,
+        help="conditioning protocol of the scenario (default delay; docs/science.md)",
+    )
+    parser.add_argument(
+        "--input-filter",
+        choices=INPUT_FILTERS,
+        default=None,
+        help="ico_node's input filter (default none)",
+    )
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="EXE:NAME=VALUE",
+        help="a node parameter, e.g. sim_bridge_node:scenario.sound_lead_s=2 (repeatable)",
+    )
     parser.add_argument("--realtime", action="store_true", help="14 Hz wall clock, not lockstep")
     parser.add_argument("--world", choices=WORLDS, default=defaults.world)
     parser.add_argument("--pattern", choices=PATTERNS, default=defaults.pattern)
@@ -427,8 +519,18 @@ def main(argv: list[str] | None = None) -> int:
         if latest.is_symlink() or latest.exists():
             latest.unlink()
         latest.symlink_to(out_dir.name)
+    try:
+        extra = parse_parameters(options.param)
+    except ValueError as error:
+        parser.error(str(error))
+    if options.protocol is not None:
+        extra.setdefault(NodeNames.SIM_BRIDGE, {})["scenario.protocol"] = options.protocol
+    if options.input_filter is not None:
+        extra.setdefault(NodeNames.ICO, {})["input_filter"] = options.input_filter
     base = ExperimentConfig(
         profile=options.profile,
+        bridge_parameters=extra.get(NodeNames.SIM_BRIDGE, {}),
+        ico_parameters=extra.get(NodeNames.ICO, {}),
         attacks=options.attacks,
         mu=options.mu,
         seed=options.seed,
