@@ -79,6 +79,8 @@ class ExperimentConfig:
     #: End the run at the first attack escaped on the sound alone (for sweeps that only need
     #: attacks_to_learn); ``attacks`` stays the most it runs.
     stop_when_learned: bool = False
+    #: Draw figure.png (sweeps skip it: it costs about a second a run).
+    draw_figure: bool = True
     #: Starts each node as ``launcher PKG EXE ARGS`` (e.g. scripts/ros2run.sh, or ros2 run);
     #: empty = exec lib/PKG/EXE under the package's ament prefix, as ros2 run does.
     launcher: tuple[str, ...] = ()
@@ -324,7 +326,8 @@ def run(
     if config.world != DEFAULT_WORLD:
         result.update(metrics.obstacle_summary(columns))
     (out_dir / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
-    figure.draw([(columns, result)], out_dir / "figure.png")
+    if config.draw_figure:
+        figure.draw([(columns, result)], out_dir / "figure.png")
     return RunResult(columns, result, out_dir)
 
 
