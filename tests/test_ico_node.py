@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from amos_common.names import Topics
 from amos_common.qos import LATCHED_QOS
@@ -134,3 +135,51 @@ def test_diagnostics_count_refused_inputs_and_name_the_weight_file(graph, tmp_pa
     assert "cs refused" in report.message
     assert values["weight_file"] == str(weight_file)
     assert values["rho1"] == "0"
+
+
+def drive_pulse_pair(graph, probe, out, interval_s: float, rest_ticks: int = 70) -> float:
+    """The learning window's pulses through the topics: a 1 s CS from tick 0, a 2 s US from
+    round(interval * 14) ticks after it (interval >= 0), then rest; returns rho1."""
+    from amos_learning.window import pulse_pair
+
+    us, cs = pulse_pair(interval_s, cs_duration_s=1.0, us_duration_s=2.0)
+    first = int(np.flatnonzero(cs)[0]) - 3  # the rest before them is all zeros: skip most of it
+    last = int(max(np.flatnonzero(us)[-1], np.flatnonzero(cs)[-1])) + rest_ticks
+    for u0, u1 in zip(us[first:last], cs[first:last]):
+        send_tick(graph, probe, {Topics.CS: float(u1), Topics.US: float(u0)}, out[Topics.V])
+    settle(graph, out)
+    return out[Topics.RHO1][-1].data
+
+
+@pytest.mark.parametrize(
+    ("input_filter", "interval_s"), [("resonator", 0.5), ("resonator", 1.5), ("none", 1.5)]
+)
+def test_the_learning_window_through_the_topics_matches_the_pure_module(
+    graph, input_filter: str, interval_s: float
+) -> None:
+    from amos_learning.window import delta_rho1
+
+    graph.add(IcoNode, input_filter=input_filter)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    rho1 = drive_pulse_pair(graph, probe, out, interval_s)
+    expected = delta_rho1(interval_s, input_filter, cs_duration_s=1.0, us_duration_s=2.0)
+    # rho1 travels as a float32: equal to the pure module's value to float32 precision.
+    assert rho1 == pytest.approx(expected, rel=1e-5, abs=1e-7)
+    if input_filter == "resonator":
+        # The US comes after the CS ended (T = 1.5 s) or late in it: the filtered rule still
+        # learns, less than the mu one onset adds unfiltered, and by an amount set by T.
+        assert 0.0 < rho1 < 0.35
+    else:
+        assert rho1 == 0.0  # the CS was off at the US onset
+
+
+def test_invalid_filter_parameters_are_refused_and_the_filter_kept(graph) -> None:
+    node = graph.add(IcoNode)
+    graph.probe()
+    assert not set_parameter(graph, "ico_node", "input_filter", "lowpass")
+    assert not set_parameter(graph, "ico_node", "filter_q", 0.5)  # b = 0: no resonator
+    assert node.get_parameter("input_filter").value == "none"
+    assert node.get_parameter("filter_q").value == pytest.approx(0.6)
+    assert set_parameter(graph, "ico_node", "input_filter", "resonator")
+    assert node.get_parameter("input_filter").value == "resonator"

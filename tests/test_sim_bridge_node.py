@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from amos_common.names import Topics
+from amos_common.names import ATTACK_ENDINGS, SCENARIO_FIELDS, SCENARIO_PROTOCOLS, Topics
 from amos_common.robot import JOINT_NAMES, SENSOR_LABELS, TRIPOD_A
 from amos_testing import Commander, start_bridge
 from nav_msgs.msg import Odometry
@@ -203,3 +203,59 @@ def test_every_node_reports_on_diagnostics_once_a_simulated_second(graph) -> Non
     assert "standing" in status.message and values["standing"] == "true"
     assert int(values["lockstep_timeouts_total"]) >= 14
     assert len(states) >= 14
+
+
+def standing(_: int) -> JointState:
+    return JointState(name=list(JOINT_NAMES), position=[0.0] * len(JOINT_NAMES))
+
+
+#: One attack from 0.6 m on a robot that stands still (the scripted commander holds it).
+QUICK_SCENARIO = {
+    "scenario.enabled": True,
+    "scenario.attacks": 1,
+    "scenario.start_distance_m": 0.6,
+    "scenario.first_attack_at_s": 0.5,
+    "scenario.pause_s": 1.0,
+    "scenario.retreat_distance_m": 0.7,
+    "stop_when_finished": True,
+}
+#: The preprocessing switches the CS on above this AW reading (docs/preprocessing.md).
+CS_ON_THRESHOLD = 0.42
+
+
+@pytest.mark.parametrize("protocol", SCENARIO_PROTOCOLS)
+def test_each_protocol_orders_sound_and_infrared_as_documented(graph, protocol: str) -> None:
+    start_bridge(graph, **QUICK_SCENARIO, **{"scenario.protocol": protocol})
+    probe = graph.probe()
+    scenario = probe.record(Topics.SCENARIO, Float32MultiArray)
+    aw = probe.record(Topics.AW, Float32)
+    ir7 = probe.record(Topics.IR7, Float32)
+    Commander(probe, standing)
+    field = {name: i for i, name in enumerate(SCENARIO_FIELDS)}
+    graph.spin_until(lambda: bool(scenario) and scenario[-1].data[field["finished"]] > 0.5, 120)
+    graph.spin_until(lambda: len(aw) >= len(scenario) and len(ir7) >= len(scenario))
+    label = scenario[-1].layout.dim[0].label
+    assert "protocols:" + ",".join(SCENARIO_PROTOCOLS) in label
+    assert "endings:" + ",".join(ATTACK_ENDINGS) in label
+    assert {m.data[field["protocol"]] for m in scenario} == {SCENARIO_PROTOCOLS.index(protocol)}
+    assert ATTACK_ENDINGS[int(scenario[-1].data[field["ended_by"]])] == "caught"
+    sound = np.array([m.data[field["sound_on"]] > 0.5 for m in scenario])
+    heard = np.array([m.data for m in aw[: len(scenario)]]) > CS_ON_THRESHOLD
+    near = np.array([m.data for m in ir7[: len(scenario)]]) > 0.1
+    first_near = int(np.flatnonzero(near)[0]) if near.any() else None
+    if protocol in ("delay", "trace"):
+        # The sound before the speaker comes near; once IR7 reads 0.6 (0.14 m, past the half
+        # range where trace_gap_s = 0 stops it) it still plays in delay conditioning only.
+        close = int(np.flatnonzero(np.array([m.data for m in ir7]) > 0.6)[0])
+        assert heard[:first_near].any()
+        assert heard[close] == (protocol == "delay")
+    elif protocol == "backward":
+        assert heard.any() and int(np.flatnonzero(heard)[0]) > first_near
+    elif protocol == "unpaired":
+        assert heard.any() and not (heard & near).any()
+    elif protocol == "cs_only":
+        assert heard.any() and first_near is None
+    elif protocol == "us_only":
+        assert not heard.any() and not sound.any() and near.any()
+    elif protocol == "other_tone":
+        assert sound.any() and not heard.any() and near.any()

@@ -33,6 +33,7 @@ from amos_learning.filters import (
     DEFAULT_INPUT_FILTER,
     INPUT_FILTERS,
     MIN_FILTER_Q,
+    Resonator,
 )
 from amos_learning.ico import DEFAULT_MU, DEFAULT_RHO0, IcoLearner
 from amos_learning.weight_store import WeightStore
@@ -113,7 +114,9 @@ class IcoNode(Node):
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
 
     def _configure(self, values: dict[str, Any]) -> None:
-        # The filter first: it may refuse the values, and then nothing else may change.
+        # The filter first: it may refuse the values, and then nothing else may change. f and
+        # Q are checked even while input_filter is none, so that a later switch cannot fail.
+        Resonator(values["filter_hz"], values["filter_q"])
         wanted = (values["input_filter"], values["filter_hz"], values["filter_q"])
         if wanted != self._filter_settings:
             self._learner.set_input_filter(*wanted)
