@@ -87,5 +87,7 @@ SCENARIO_PROTOCOLS = (
     "us_only",
     "other_tone",
 )
-#: Why the current or last attack ended (none: it has not ended yet).
+#: Why the current or last attack ended (none: it has not ended yet; outrun and caught under the
+#: pursuit rule, gave_up under give_up; timeout: give_up's max_attack_s, or pursuit's catch after
+#: its timeout).
 ATTACK_ENDINGS = ("none", "outrun", "caught", "gave_up", "timeout")

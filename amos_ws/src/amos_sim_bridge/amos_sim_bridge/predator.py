@@ -142,14 +142,15 @@ class ScenarioConfig:
         choices=ATTACK_END_RULES,
     )
     outrun_margin_m: float = described(
-        0.1,
+        0.05,
         "pursuit: the robot has outrun the speaker once the gap exceeds the attack's closest "
         "approach by this much",
         "m",
     )
     pursuit_timeout_s: float = described(
-        300.0,
-        "pursuit: an approach that neither outruns nor catches ends after this long (timeout)",
+        60.0,
+        "pursuit: when the robot has neither outrun the speaker nor been caught after this long, "
+        "the speaker closes in at retreat_speed_m_s and catches it (ended_by timeout)",
         "s",
     )
     start_distance_jitter_m: float = described(
@@ -386,7 +387,7 @@ class Predator:
             if ending != "none":
                 self._end_attack(time, ending)
             else:
-                self._approach(tip, forward)
+                self._approach(tip, forward, lunge=self._monitor.lunging)
         elif self.phase == "retreat":
             if self.distance(tail_tip) >= config.retreat_distance_m or elapsed >= MAX_RETREAT_S:
                 last = self.attack >= config.attacks
@@ -512,11 +513,12 @@ class Predator:
 
     # --- moving the speaker ----------------------------------------------------------------
 
-    def _approach(self, tip: np.ndarray, forward: np.ndarray) -> None:
+    def _approach(self, tip: np.ndarray, forward: np.ndarray, lunge: bool = False) -> None:
         config = self.config
         target = tip - forward * (self._stand_off + config.speaker_radius_m)
         surface = float(np.linalg.norm(self._pivot - tip)) - config.speaker_radius_m
-        speed = config.retreat_speed_m_s if surface < self._stand_off else self._approach_speed
+        fast = lunge or surface < self._stand_off
+        speed = config.retreat_speed_m_s if fast else self._approach_speed
         self._move_towards(target, speed)
 
     def _move_towards(self, target: np.ndarray, speed: float) -> None:

@@ -28,8 +28,9 @@ How an attack ends (``attack_end``; docs/science.md, "How an attack ends"):
   has grown ``outrun_margin_m`` beyond the closest approach of this attack, or until it has
   caught the robot: it stands within ``CATCH_MARGIN_M`` of its stand-off and has not closed in
   for ``give_up_after_s``. A robot slower than the speaker is therefore always reached: the US
-  always comes while the robot cannot escape. ``pursuit_timeout_s`` only bounds a run in which
-  the robot keeps exactly the speaker's pace (reported as ``timeout``).
+  always comes while the robot cannot escape. A robot that keeps the speaker's pace so closely
+  that neither happens within ``pursuit_timeout_s`` is caught all the same: the speaker then
+  closes in at ``retreat_speed_m_s`` (its hand lunges) and the attack ends as ``timeout``.
 - ``give_up`` (the behaviour before this rule): the speaker gives up when it has not closed in
   for ``give_up_after_s``, or after ``max_attack_s``. A robot a little slower than the speaker
   is then never reached within ``max_attack_s``: no US, and learning stalls below the escape
@@ -126,6 +127,8 @@ class ApproachMonitor:
     pursuit_timeout_s: float
 
     def __post_init__(self) -> None:
+        #: pursuit: the timeout has passed and the speaker closes in fast.
+        self.lunging = False
         #: Closing in = a new smallest distance, by at least min_progress_m.
         self.min_distance_m = self.start_distance_m
         self.last_progress = self.start_time
@@ -143,11 +146,14 @@ class ApproachMonitor:
             if stalled:
                 return "gave_up"
             return "timeout" if elapsed >= self.max_attack_s else "none"
-        if distance >= self.closest_m + self.outrun_margin_m:
+        if distance >= self.closest_m + self.outrun_margin_m and not self.lunging:
             return "outrun"
         if stalled and distance <= self.stand_off_m + CATCH_MARGIN_M:
-            return "caught"
-        return "timeout" if elapsed >= self.pursuit_timeout_s else "none"
+            return "timeout" if self.lunging else "caught"
+        if elapsed >= self.pursuit_timeout_s and not self.lunging:
+            self.lunging = True
+            self.last_progress = time
+        return "none"
 
 
 def pause_sound_duration(sound_duration_s: float, approach_s: float) -> float:
