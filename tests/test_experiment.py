@@ -187,3 +187,36 @@ def test_compare_runs_both_profiles_into_their_own_folders_and_one_figure(tmp_pa
         assert json.loads((out / profile / "metrics.json").read_text())["profile"] == profile
         assert (out / profile / "figure.png").stat().st_size > 10_000
     assert (out / "figure.png").stat().st_size > (out / "escape" / "figure.png").stat().st_size
+
+
+def test_a_robot_a_little_slower_than_the_predator_is_still_reached_and_learns(
+    tmp_path: Path,
+) -> None:
+    # mu = 0.45: after attack 1 the sound drives v = 0.45, about 0.125 m/s, a little slower than
+    # the 0.14 m/s predator. The pursuit rule (default) keeps the predator coming until it is
+    # close: a second paired US, rho1 = 0.90, and the sound alone escapes from attack 3.
+    config = ExperimentConfig(attacks=3, mu=0.45, namespace=f"/exp_{tmp_path.name}")
+    result = run(config, tmp_path, in_process=True, out=lambda _: None)
+    assert_learns_then_escapes(result.metrics, mu=0.45, caught=2)
+    assert result.metrics["attack_end"] == "pursuit"
+    assert result.metrics["ticks_missing"] == 0
+
+
+def test_the_old_give_up_rule_stalls_learning_below_the_escape_threshold(tmp_path: Path) -> None:
+    # The same robot under the give_up rule: in attack 2 the predator closes in at about
+    # 0.015 m/s and gives up after max_attack_s (40 s), before it is close enough for the US
+    # (IR7 reaches the preprocessing's on-threshold 0.42 only within 0.20 m): no US, and rho1
+    # stays where it was (the learning trap).
+    config = ExperimentConfig(
+        attacks=2,
+        mu=0.45,
+        namespace=f"/exp_{tmp_path.name}",
+        bridge_parameters={"scenario.attack_end": "give_up"},
+    )
+    result = run(config, tmp_path, in_process=True, out=lambda _: None)
+    first, second = result.metrics["attacks"]
+    assert first["us_onsets"] == 1 and first["rho1_after"] == pytest.approx(0.45, abs=1e-5)
+    assert second["us_onsets"] == 0 and not second["cs_escape"]
+    assert second["ended_by"] == "timeout"
+    assert second["min_distance_m"] > 0.25  # measured: 0.31 m at the give-up
+    assert second["rho1_after"] == pytest.approx(0.45, abs=1e-5)

@@ -20,7 +20,9 @@ Definitions (also in the README):
 - Timing of the pairing, per attack: ``cs_onset_to_us_s`` = first US onset - the CS onset before
   it within the attack (the interval T of the learning window; None without both);
   ``cs_offset_to_us_s`` = first US onset - the CS offset before it when the CS was already off
-  again (a trace gap as the learner saw it; None when the CS was on at the US onset or never on).
+  again (a trace gap as the learner saw it; None when the CS was on at the US onset or never on);
+  ``sound_onset_to_us_s``, ``sound_offset_to_us_s`` the same for the speaker's sound itself
+  (``sound_on``), before the preprocessing delayed and prolonged it.
 - ``paired_us_onsets``: US onsets with the CS on (the onsets the unfiltered rule learns from).
 - ``ticks_missing``: ticks the recording lacks (the simulated span at the median tick, minus the
   rows recorded). Not 0 when the recorder could not keep up with the graph (a stalled machine):
@@ -114,6 +116,10 @@ def attack_metrics(
         finite = distances[np.isfinite(distances)]
         cs = data["cs"][window] >= 0.5
         onset_to_us, offset_to_us = _pairing_timing(t[window], cs, us_onsets - 1)
+        sound_onset_to_us = sound_offset_to_us = None
+        if "sound_on" in data:
+            sound = np.nan_to_num(data["sound_on"][window]) >= 0.5
+            sound_onset_to_us, sound_offset_to_us = _pairing_timing(t[window], sound, us_onsets - 1)
         rho1_before = data["rho1"][first - 1] if first > 0 else 0.0
         ended = data["ended_by"][last] if "ended_by" in data else math.nan
         results.append(
@@ -132,6 +138,8 @@ def attack_metrics(
                 "paired_us_onsets": int(sum(cs[i - 1] for i in us_onsets)),
                 "cs_onset_to_us_s": onset_to_us,
                 "cs_offset_to_us_s": offset_to_us,
+                "sound_onset_to_us_s": sound_onset_to_us,
+                "sound_offset_to_us_s": sound_offset_to_us,
                 "approach_speed_m_s": round(float(threshold[last]), 4),
                 "ended_by": ATTACK_ENDINGS[int(ended)] if math.isfinite(ended) else None,
             }

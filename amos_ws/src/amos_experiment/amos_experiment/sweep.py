@@ -86,6 +86,8 @@ ATTACK_METRICS = (
     "cs_escape",
     "cs_onset_to_us_s",
     "cs_offset_to_us_s",
+    "sound_onset_to_us_s",
+    "sound_offset_to_us_s",
     "escape_lead_s",
     "min_distance_m",
     "ended_by",
@@ -247,6 +249,7 @@ def run_one(spec_data: dict[str, Any], run_dir: str) -> dict[str, Any]:
     for stale in ("metrics.json", "result.json"):
         (folder / stale).unlink(missing_ok=True)
     started = time.monotonic()
+    started_at = time.time()
     error = None
     with DomainClaim() as domain:
         environment = dict(os.environ)
@@ -286,6 +289,7 @@ def run_one(spec_data: dict[str, Any], run_dir: str) -> dict[str, Any]:
     if error is None and metrics.get("ticks_missing", 0) > 0:
         error = f"recording incomplete: {metrics['ticks_missing']} ticks missing"
     row = make_row(spec, metrics, error, time.monotonic() - started)
+    row.update(domain=domain, started_at=round(started_at, 3), finished_at=round(time.time(), 3))
     (folder / "result.json").write_text(json.dumps(row, indent=2) + "\n")
     return row
 
@@ -348,21 +352,23 @@ class Progress:
         self._last_print = -math.inf
         self.running_label = "running"
 
-    def eta_s(self) -> float:
+    def eta_s(self, now: float | None = None) -> float:
+        """Seconds left at the throughput of this session so far (runs resumed from an
+        earlier session do not count); inf before the first run has finished."""
         finished_here = self.done - self.resumed
-        if finished_here == 0:
+        elapsed = (time.monotonic() if now is None else now) - self.started
+        if finished_here == 0 or elapsed <= 0:
             return math.inf
-        rate = finished_here / (time.monotonic() - self.started)
-        return (self.total - self.done) / rate
+        return (self.total - self.done) * elapsed / finished_here
 
-    def line(self) -> str:
+    def line(self, now: float | None = None) -> str:
         filled = round(self._width * self.done / self.total) if self.total else self._width
         bar = "#" * filled + "-" * (self._width - filled)
-        elapsed = _format_time(time.monotonic() - self.started)
+        now = time.monotonic() if now is None else now
         return (
             f"[{bar}] {self.done}/{self.total} runs ({self.resumed} resumed, {self.failed} "
-            f"failed), {self.running} {self.running_label}, elapsed {elapsed}, "
-            f"ETA {_format_time(self.eta_s())}"
+            f"failed), {self.running} {self.running_label}, "
+            f"elapsed {_format_time(now - self.started)}, ETA {_format_time(self.eta_s(now))}"
         )
 
     def show(self, force: bool = False) -> None:
