@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -383,7 +382,16 @@ def study_trap(ctx: Context) -> dict[str, str]:
                 alpha=0.6,
                 label=f"{rule}" if mu == TRAP_MU[0] else None,
             )
-    axis.axhline(0.6, color="grey", linestyle=":", linewidth=1)
+    cache = ctx.out / "mu_speed" / "gait_speeds.json"
+    if cache.exists():
+        threshold = v_star(0.14, [tuple(p) for p in json.loads(cache.read_text())])
+        axis.axhline(threshold, color="grey", linestyle=":", linewidth=1)
+        axis.annotate(
+            f"v* = {threshold:.2f} (escape threshold at 0.14 m/s)",
+            (TRAP_MU[0], threshold),
+            fontsize=7,
+            va="bottom",
+        )
     axis.set_xlabel("μ")
     axis.set_ylabel("ρ1 at the end of the run")
     axis.set_title(
@@ -595,22 +603,21 @@ def replace_blocks(text: str, blocks: dict[str, str]) -> tuple[str, list[str]]:
     return text, missing
 
 
-def provenance(elapsed: dict[str, float], command: str) -> str:
-    def git(*args: str) -> str:
-        try:
-            return subprocess.run(
-                ["git", *args], capture_output=True, text=True, check=True
-            ).stdout.strip()
-        except (OSError, subprocess.CalledProcessError):
-            return "unknown"
+def provenance(out: Path, elapsed: dict[str, float], command: str) -> str:
+    """Which commit the runs of the studies in ``out`` ran on (from their rows), when, and
+    the command that regenerates them."""
+    from amos_experiment.sweep import read_csv
 
-    commit = git("rev-parse", "HEAD")
-    dirty = git("status", "--porcelain", "--untracked-files=no")
+    commits: set[str] = set()
+    for table in sorted(out.rglob("sweep.csv")):
+        commits |= {row.get("commit") or "unknown" for row in read_csv(table)}
     times = ", ".join(f"{name} {seconds / 60:.1f} min" for name, seconds in elapsed.items())
     return (
-        f"Computed on commit `{commit}`{' (with uncommitted changes)' if dirty else ''}, "
-        f"{time.strftime('%Y-%m-%d')}, with `{command}` (wall time: {times}; "
-        "studies already done in the output folder are not run again)."
+        "The runs were computed on commit "
+        + ", ".join(f"`{c}`" for c in sorted(commits))
+        + f" (figures drawn {time.strftime('%Y-%m-%d')}). Regenerate everything from a clean "
+        f"checkout with `{command}` (it resumes: runs already in the output folder are not "
+        f"repeated). Wall time of this drawing, per study: {times}."
     )
 
 
@@ -649,7 +656,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         blocks.update(STUDIES[name](ctx))
         elapsed[name] = time.monotonic() - started
     command = "nice -n 15 ./scripts/sweep.sh --science --out results/science --docs docs"
-    blocks["provenance"] = provenance(elapsed, command)
+    blocks["provenance"] = provenance(options.out, elapsed, command)
     (options.out / "tables.md").write_text(
         "\n\n".join(f"## {name}\n\n{body}" for name, body in blocks.items()) + "\n"
     )

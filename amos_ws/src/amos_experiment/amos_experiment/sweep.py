@@ -410,7 +410,10 @@ def run_sweep(
         if done is not None:
             rows[run_id] = done
     todo = [spec for spec, run_id in zip(specs, ids) if run_id not in rows]
-    (out_dir / "grid.json").write_text(json.dumps(_grid_record(grid), indent=2) + "\n")
+    commit = source_commit()
+    (out_dir / "grid.json").write_text(
+        json.dumps({**_grid_record(grid), "commit": commit}, indent=2) + "\n"
+    )
     progress = Progress(len(specs), len(rows), progress_stream)
     if scheduler:
         progress.running_label = "submitted"
@@ -442,6 +445,7 @@ def run_sweep(
                     out(f"\nsweep: {run_id}: {row['error']}; running it again")
                     pending[submit(spec.as_dict(), str(out_dir / "runs" / run_id))] = spec
                     continue
+                row["commit"] = commit
                 _save_row(out_dir / "runs" / run_id, row)
                 rows[run_id] = row
                 progress.done += 1
@@ -493,6 +497,24 @@ def _grid_record(grid: Grid) -> dict[str, Any]:
         "stop_when_learned": grid.stop_when_learned,
         "in_process": grid.in_process,
     }
+
+
+def source_commit() -> str:
+    """The git commit of the working tree this process runs in, with ``+dirty`` when tracked
+    files differ from it ("unknown" outside a git tree)."""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return commit + ("+dirty" if dirty else "")
 
 
 def _row_of(future: Any, spec: RunSpec) -> dict[str, Any]:

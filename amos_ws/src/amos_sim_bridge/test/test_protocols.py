@@ -109,7 +109,7 @@ def test_trace_ends_the_sound_a_gap_before_the_speaker_is_due_at_half_ir7_range(
     assert trace_sound_ends(TRACE_REFERENCE_M - 0.01, -0.05, 0.0)
 
 
-# --- the protocols, around a robot that stands still ---------------------------------------
+# --- the protocols, around a robot that stands still (simulated: the slow tier) -------------
 
 
 @dataclass
@@ -193,6 +193,7 @@ def in_attack(line: Timeline) -> np.ndarray:
     return np.isin(line.array("phase"), ("lead", "approach"))
 
 
+@pytest.mark.slow
 def test_delay_sounds_through_the_approach_and_stops_with_the_attack(timelines) -> None:
     line = timelines["delay"]
     sound, approach = line.array("sound"), line.array("phase") == "approach"
@@ -202,6 +203,7 @@ def test_delay_sounds_through_the_approach_and_stops_with_the_attack(timelines) 
     assert set(line.ended_by) >= {"caught"}  # a robot that stands still is caught
 
 
+@pytest.mark.slow
 def test_trace_stops_the_sound_before_the_speaker_is_close(timelines) -> None:
     line = timelines["trace"]
     sound, distance = line.array("sound"), line.array("distance")
@@ -214,6 +216,7 @@ def test_trace_stops_the_sound_before_the_speaker_is_close(timelines) -> None:
         assert np.all(np.diff(np.flatnonzero(on)) == 1)  # one stretch per attack
 
 
+@pytest.mark.slow
 def test_trace_gap_moves_the_end_of_the_sound_earlier() -> None:
     line = run(quick(protocol="trace", trace_gap_s=1.0, attacks=1))
     sound, distance = line.array("sound"), line.array("distance")
@@ -222,6 +225,7 @@ def test_trace_gap_moves_the_end_of_the_sound_earlier() -> None:
     assert distance[sound].min() == pytest.approx(TRACE_REFERENCE_M + 0.14, abs=0.03)
 
 
+@pytest.mark.slow
 def test_backward_plays_the_sound_only_after_the_attack(timelines) -> None:
     line = timelines["backward"]
     sound, phase = line.array("sound"), line.array("phase")
@@ -233,6 +237,7 @@ def test_backward_plays_the_sound_only_after_the_attack(timelines) -> None:
         assert line.first(mine & sound) > line.first(mine & (line.array("ir7") > 0.1))
 
 
+@pytest.mark.slow
 def test_unpaired_plays_the_sound_in_the_pause_and_silence_precedes_each_attack(timelines):
     line = timelines["unpaired"]
     sound, phase = line.array("sound"), line.array("phase")
@@ -243,6 +248,7 @@ def test_unpaired_plays_the_sound_in_the_pause_and_silence_precedes_each_attack(
     assert start_of_attack_2 - line.last(sound & (line.array("attack") == 1)) >= config.pause_s
 
 
+@pytest.mark.slow
 def test_cs_only_sounds_but_never_comes_within_ir7_range(timelines) -> None:
     line = timelines["cs_only"]
     assert line.array("sound").any()
@@ -250,6 +256,7 @@ def test_cs_only_sounds_but_never_comes_within_ir7_range(timelines) -> None:
     assert line.array("ir7").max() < 0.1  # noise only
 
 
+@pytest.mark.slow
 def test_us_only_is_silent(timelines) -> None:
     line = timelines["us_only"]
     assert not line.array("sound").any()
@@ -257,6 +264,7 @@ def test_us_only_is_silent(timelines) -> None:
     assert line.array("aw").max() < 0.15
 
 
+@pytest.mark.slow
 def test_other_tone_plays_1_khz_which_aw_barely_hears(timelines) -> None:
     line = timelines["other_tone"]
     sound = line.array("sound")
@@ -267,6 +275,7 @@ def test_other_tone_plays_1_khz_which_aw_barely_hears(timelines) -> None:
     assert timelines["delay"].array("aw")[timelines["delay"].array("sound")].min() > 0.6
 
 
+@pytest.mark.slow
 def test_sound_lead_sounds_at_the_start_point_before_the_approach() -> None:
     line = run(quick(sound_lead_s=2.0, attacks=1))
     lead = line.array("phase") == "lead"
@@ -278,6 +287,7 @@ def test_sound_lead_sounds_at_the_start_point_before_the_approach() -> None:
     )
 
 
+@pytest.mark.slow
 def test_sound_duration_cuts_the_sound_short() -> None:
     line = run(quick(sound_duration_s=1.5, attacks=1))
     sound = line.array("sound")
@@ -285,6 +295,7 @@ def test_sound_duration_cuts_the_sound_short() -> None:
     assert line.last(sound) < line.first(line.array("ir7") > 0.1)
 
 
+@pytest.mark.slow
 def test_jitter_draws_each_attack_from_the_seed_and_leaves_the_noise_alone() -> None:
     plain = run(quick(attacks=3), seed=5)
     jittered = run(quick(attacks=3, start_distance_jitter_m=0.1, approach_speed_jitter=0.1), seed=5)
