@@ -321,13 +321,10 @@ def study_mu_speed(ctx: Context) -> dict[str, str]:
     return {
         "mu_speed": "\n".join(lines) + "\n\n" + f"Gait speeds (m/s) measured for the prediction: "
         f"{speed_text}." + _failures(rows),
-        "key_mu": "\n".join(
-            [lines[0], lines[1]]
-            + [
-                f"| {mu} | " + " | ".join(cells[(mu, s)] for s in SPEED_VALUES) + " |"
-                for mu in (0.35, 1.0)
-            ]
-        ),
+        "key_1": f"| attacks to learn, μ 0.35 (the paper's), predator 0.14 m/s | "
+        f"{cells[(0.35, 0.14)]} |",
+        "key_2": f"| attacks to learn, μ 1.0 (one-trial learning) | {cells[(1.0, 0.14)]} |",
+        "key_3": f"| attacks to learn, μ 0.35, predator 0.16 m/s | {cells[(0.35, 0.16)]} |",
     }
 
 
@@ -401,7 +398,16 @@ def study_trap(ctx: Context) -> dict[str, str]:
     axis.legend(fontsize=8)
     axis.grid(alpha=0.3)
     _save(figure, ctx.figures / "trap.png")
-    return {"trap": "\n".join(lines) + "\n\n" + _failures(old).strip()}
+    trapped = [r for r in _ok(old) if float(r["mu"]) == 0.45]
+    pursued = [r for r in new if float(r["mu"]) == 0.45 and float(r["approach_speed"]) == 0.14]
+    late = sum(1 for r in trapped if _attacks_to_learn(r) > 4)
+    late_pursued = sum(1 for r in pursued if _attacks_to_learn(r) > 4)
+    return {
+        "trap": "\n".join(lines) + "\n\n" + _failures(old).strip(),
+        "key_4": "| μ 0.45, predator 0.14 m/s: not learned within 4 attacks (the trap) | "
+        f"old give_up rule {late} of {len(trapped)} seeds; pursuit {late_pursued} of "
+        f"{len(pursued)} |",
+    }
 
 
 # --- controls -----------------------------------------------------------------------------
@@ -435,12 +441,15 @@ def study_controls(ctx: Context) -> dict[str, str]:
         "|---|---|---|---|---|---|",
     ]
     figure, axis = plt.subplots(figsize=(8, 3.6))
+    key_rho1 = []
     for k, kind in enumerate(FILTERS):
         for i, protocol in enumerate(CONTROL_PROTOCOLS):
             members = _select(rows, protocol=protocol, input_filter=kind)
             if not members:
                 continue
             rho1 = spread(float(r["rho1_final"]) for r in members)
+            if kind == "none":
+                key_rho1.append(f"{rho1['median']:.2f}")
             paired = spread(float(r["paired_us_onsets_total"]) for r in members)
             intervals = [_floats(r["per_attack.cs_onset_to_us_s"])[0] for r in members]
             known = [t for t in intervals if t is not None]
@@ -467,7 +476,11 @@ def study_controls(ctx: Context) -> dict[str, str]:
     _save(figure, ctx.figures / "controls.png")
     return {
         "controls": "\n".join(lines) + "\n\n" + _failures(rows).strip(),
-        "key_controls": "\n".join(lines[:2] + [line for line in lines[2:] if "| none |" in line]),
+        "key_5": "| ρ1 after 2 attacks (μ 0.35, no filter): "
+        + ", ".join(CONTROL_PROTOCOLS)
+        + " | "
+        + ", ".join(key_rho1)
+        + " |",
     }
 
 
@@ -550,7 +563,12 @@ def study_extinction(ctx: Context) -> dict[str, str]:
         rho1 = spread(_floats(r["per_attack.rho1_after"])[k] or math.nan for r in rows)
         escapes = sum(1 for r in rows if str(r["per_attack.cs_escape"]).split(";")[k] == "True")
         lines.append(f"| {k + 1} | {_fmt(rho1, 2)} | {escapes} of {len(rows)} |")
-    return {"extinction": "\n".join(lines)}
+    last = spread(_floats(r["per_attack.rho1_after"])[-1] or math.nan for r in rows)
+    return {
+        "extinction": "\n".join(lines),
+        "key_6": f"| ρ1 after 6 sound-alone attacks, starting from {EXTINCTION_RHO1} "
+        f"(extinction) | {_fmt(last, 2)} |",
+    }
 
 
 # --- speed-up -----------------------------------------------------------------------------
@@ -655,6 +673,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"science: study {name}", flush=True)
         blocks.update(STUDIES[name](ctx))
         elapsed[name] = time.monotonic() - started
+    keys = sorted(name for name in blocks if name.startswith("key_"))
+    if keys:
+        rows = [blocks.pop(name) for name in keys]
+        blocks["key"] = (
+            "| measured (20 seeds; median [central 95 %]) | result |\n|---|---|\n" + "\n".join(rows)
+        )
     command = "nice -n 15 ./scripts/sweep.sh --science --out results/science --docs docs"
     blocks["provenance"] = provenance(options.out, elapsed, command)
     (options.out / "tables.md").write_text(
