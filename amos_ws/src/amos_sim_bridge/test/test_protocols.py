@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from amos_common.names import SCENARIO_PROTOCOLS
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.protocols import (
     CS_ONLY_STAND_OFF_M,
@@ -175,18 +176,7 @@ def run(scenario: ScenarioConfig, seed: int = 1, seconds: float = 90.0) -> Timel
 
 @pytest.fixture(scope="module")
 def timelines() -> dict[str, Timeline]:
-    return {
-        protocol: run(quick(protocol=protocol))
-        for protocol in (
-            "delay",
-            "trace",
-            "backward",
-            "unpaired",
-            "cs_only",
-            "us_only",
-            "other_tone",
-        )
-    }
+    return {protocol: run(quick(protocol=protocol)) for protocol in SCENARIO_PROTOCOLS}
 
 
 def in_attack(line: Timeline) -> np.ndarray:
