@@ -177,9 +177,11 @@ def test_the_learning_window_through_the_topics_matches_the_pure_module(
 def test_invalid_filter_parameters_are_refused_and_the_filter_kept(graph) -> None:
     node = graph.add(IcoNode)
     graph.probe()
-    assert not set_parameter(graph, "ico_node", "input_filter", "lowpass")
-    assert not set_parameter(graph, "ico_node", "filter_q", 0.5)  # b = 0: no resonator
+    refused = set_parameter(graph, "ico_node", "input_filter", "lowpass")
+    assert not refused.successful and "none, resonator" in refused.reason
+    refused = set_parameter(graph, "ico_node", "filter_q", 0.5)  # b = 0: no resonator
+    assert not refused.successful and "filter_q" in refused.reason
     assert node.get_parameter("input_filter").value == "none"
     assert node.get_parameter("filter_q").value == pytest.approx(0.6)
-    assert set_parameter(graph, "ico_node", "input_filter", "resonator")
+    assert set_parameter(graph, "ico_node", "input_filter", "resonator").successful
     assert node.get_parameter("input_filter").value == "resonator"
