@@ -626,13 +626,15 @@ def provenance(out: Path, elapsed: dict[str, float], command: str) -> str:
     the command that regenerates them."""
     from amos_experiment.sweep import read_csv
 
-    commits: set[str] = set()
+    by_commit: dict[str, list[str]] = {}
     for table in sorted(out.rglob("sweep.csv")):
-        commits |= {row.get("commit") or "unknown" for row in read_csv(table)}
+        study = str(table.parent.relative_to(out))
+        for commit in sorted({row.get("commit") or "unknown" for row in read_csv(table)}):
+            by_commit.setdefault(commit, []).append(study)
     times = ", ".join(f"{name} {seconds / 60:.1f} min" for name, seconds in elapsed.items())
     return (
         "The runs were computed on commit "
-        + ", ".join(f"`{c}`" for c in sorted(commits))
+        + "; ".join(f"`{c}` ({', '.join(studies)})" for c, studies in sorted(by_commit.items()))
         + f" (figures drawn {time.strftime('%Y-%m-%d')}). Regenerate everything from a clean "
         f"checkout with `{command}` (it resumes: runs already in the output folder are not "
         f"repeated). Wall time of this drawing, per study: {times}."

@@ -48,11 +48,13 @@ def summary_plot(summary: Sequence[dict[str, Any]], dimensions: Sequence[str], p
     series: dict[tuple, list[dict[str, Any]]] = {}
     for row in summary:
         series.setdefault(tuple(row[n] for n in series_names), []).append(row)
+    # Where "never" and unbounded intervals are drawn: above every finite value of the panel.
     finite_top = max(
         [
-            float(r["attacks_to_learn.high"])
+            float(r[f"attacks_to_learn.{stat}"])
             for r in summary
-            if math.isfinite(float(r["attacks_to_learn.high"]))
+            for stat in ("median", "low", "high")
+            if math.isfinite(float(r[f"attacks_to_learn.{stat}"]))
         ]
         or [1.0]
     )
