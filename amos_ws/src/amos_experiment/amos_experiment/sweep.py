@@ -668,7 +668,10 @@ def grid_from_options(options: argparse.Namespace) -> Grid:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="sweep.sh", description="Run a grid of learning experiments over seeds."
+        prog="sweep.sh",
+        description="Run a grid of learning experiments over seeds.",
+        epilog="sweep.sh --science --out DIR [--docs docs] runs the studies of docs/science.md "
+        "and draws their figures and tables (python -m amos_experiment.science --help).",
     )
     parser.add_argument("--out", type=Path, required=False, help="output folder (resumable)")
     for name, (_, key, kind) in DIMENSIONS.items():
