@@ -574,21 +574,24 @@ def study_extinction(ctx: Context) -> dict[str, str]:
 # --- speed-up -----------------------------------------------------------------------------
 
 
+def _span_s(rows: Sequence[dict[str, Any]]) -> float:
+    """Wall time from the first start to the last finish of ``rows``' runs."""
+    return max(float(r["finished_at"]) for r in rows) - min(float(r["started_at"]) for r in rows)
+
+
 def study_speedup(ctx: Context) -> dict[str, str]:
     grid = Grid(dimensions={"mu": [1.0]}, seeds=list(range(200, 208)), attacks=1)
-    times = {}
+    spans = {}
     for jobs in (1, 2):
-        folder = f"speedup/jobs{jobs}"
-        run_sweep(grid, ctx.out / folder, jobs=jobs, out=ctx.say)
-        times[jobs] = json.loads((ctx.out / folder / "timing.json").read_text())
-    one, two = times[1]["elapsed_s"], times[2]["elapsed_s"]
-    text = (
-        f"8 runs (μ = 1, one attack each): {one:.0f} s with `--jobs 1`, {two:.0f} s with "
-        f"`--jobs 2`: a speed-up of {one / two:.2f} on this machine's 2 cores."
-        if two > 0 and times[1]["runs"] and times[2]["runs"]
-        else "(the speed-up runs were already done: delete DIR/speedup to measure again)"
-    )
-    return {"speedup": text}
+        spans[jobs] = _span_s(
+            run_sweep(grid, ctx.out / f"speedup/jobs{jobs}", jobs=jobs, out=ctx.say)
+        )
+    one, two = spans[1], spans[2]
+    return {
+        "speedup": f"8 runs (μ = 1, one attack each, nodes in the run's process): {one:.0f} s "
+        f"with `--jobs 1`, {two:.0f} s with `--jobs 2`: a speed-up of {one / two:.2f} on this "
+        "machine's 2 cores (shared with other work)."
+    }
 
 
 STUDIES: dict[str, Callable[[Context], dict[str, str]]] = {
@@ -621,23 +624,34 @@ def replace_blocks(text: str, blocks: dict[str, str]) -> tuple[str, list[str]]:
     return text, missing
 
 
-def provenance(out: Path, elapsed: dict[str, float], command: str) -> str:
-    """Which commit the runs of the studies in ``out`` ran on (from their rows), when, and
-    the command that regenerates them."""
+def provenance(out: Path, command: str) -> str:
+    """Which commit the runs of the studies in ``out`` ran on, how long each study's runs took
+    (from the first start to the last finish in its rows), and the command that regenerates
+    them."""
     from amos_experiment.sweep import read_csv
 
     by_commit: dict[str, list[str]] = {}
+    spans = []
     for table in sorted(out.rglob("sweep.csv")):
         study = str(table.parent.relative_to(out))
-        for commit in sorted({row.get("commit") or "unknown" for row in read_csv(table)}):
+        rows = read_csv(table)
+        for commit in sorted({row.get("commit") or "unknown" for row in rows}):
             by_commit.setdefault(commit, []).append(study)
-    times = ", ".join(f"{name} {seconds / 60:.1f} min" for name, seconds in elapsed.items())
+        starts = [float(r["started_at"]) for r in rows if r.get("started_at")]
+        ends = [float(r["finished_at"]) for r in rows if r.get("finished_at")]
+        if starts and ends:
+            spans.append((study, len(rows), max(ends) - min(starts)))
+    times = ", ".join(
+        f"{name} {n} runs in " + (f"{t / 60:.0f} min" if t >= 120 else f"{t:.0f} s")
+        for name, n, t in spans
+    )
+    total = sum(seconds for _, _, seconds in spans)
     return (
         "The runs were computed on commit "
         + "; ".join(f"`{c}` ({', '.join(studies)})" for c, studies in sorted(by_commit.items()))
-        + f" (figures drawn {time.strftime('%Y-%m-%d')}). Regenerate everything from a clean "
-        f"checkout with `{command}` (it resumes: runs already in the output folder are not "
-        f"repeated). Wall time of this drawing, per study: {times}."
+        + f"; figures and tables drawn {time.strftime('%Y-%m-%d')}. Regenerate everything from a "
+        f"clean checkout with `{command}` (it resumes: runs already in the output folder are not "
+        f"repeated). Wall time of the runs, two at once: {times}; {total / 60:.0f} min in all."
     )
 
 
@@ -669,20 +683,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     options.out.mkdir(parents=True, exist_ok=True)
     ctx = Context(options.out, options.jobs, options.scheduler, figures)
     blocks: dict[str, str] = {}
-    elapsed: dict[str, float] = {}
     for name in names:
-        started = time.monotonic()
         print(f"science: study {name}", flush=True)
         blocks.update(STUDIES[name](ctx))
-        elapsed[name] = time.monotonic() - started
     keys = sorted(name for name in blocks if name.startswith("key_"))
     if keys:
         rows = [blocks.pop(name) for name in keys]
         blocks["key"] = (
-            "| measured (20 seeds; median [central 95 %]) | result |\n|---|---|\n" + "\n".join(rows)
+            "| measured (20 seeds: median [central 95 %]; pred. = ceil(v*/μ) + 1) | result |\n"
+            "|---|---|\n" + "\n".join(rows)
         )
     command = "nice -n 15 ./scripts/sweep.sh --science --out results/science --docs docs"
-    blocks["provenance"] = provenance(options.out, elapsed, command)
+    blocks["provenance"] = provenance(options.out, command)
     (options.out / "tables.md").write_text(
         "\n\n".join(f"## {name}\n\n{body}" for name, body in blocks.items()) + "\n"
     )
