@@ -321,9 +321,8 @@ def study_mu_speed(ctx: Context) -> dict[str, str]:
     return {
         "mu_speed": "\n".join(lines) + "\n\n" + f"Gait speeds (m/s) measured for the prediction: "
         f"{speed_text}." + _failures(rows),
-        "key_1": f"| attacks to learn, μ 0.35 (the paper's), predator 0.14 m/s | "
-        f"{cells[(0.35, 0.14)]} |",
-        "key_2": f"| attacks to learn, μ 1.0 (one-trial learning) | {cells[(1.0, 0.14)]} |",
+        "key_1": f"| attacks to learn, μ 0.35, predator 0.14 m/s | {cells[(0.35, 0.14)]} |",
+        "key_2": f"| attacks to learn, μ 1, predator 0.14 m/s | {cells[(1.0, 0.14)]} |",
         "key_3": f"| attacks to learn, μ 0.35, predator 0.16 m/s | {cells[(0.35, 0.16)]} |",
     }
 
@@ -404,9 +403,8 @@ def study_trap(ctx: Context) -> dict[str, str]:
     late_pursued = sum(1 for r in pursued if _attacks_to_learn(r) > 4)
     return {
         "trap": "\n".join(lines) + "\n\n" + _failures(old).strip(),
-        "key_4": "| μ 0.45, predator 0.14 m/s: not learned within 4 attacks (the trap) | "
-        f"old give_up rule {late} of {len(trapped)} seeds; pursuit {late_pursued} of "
-        f"{len(pursued)} |",
+        "key_4": "| not learned in 4 attacks, μ 0.45 (the trap) | "
+        f"give_up {late} of {len(trapped)}; pursuit {late_pursued} of {len(pursued)} |",
     }
 
 
@@ -476,7 +474,7 @@ def study_controls(ctx: Context) -> dict[str, str]:
     _save(figure, ctx.figures / "controls.png")
     return {
         "controls": "\n".join(lines) + "\n\n" + _failures(rows).strip(),
-        "key_5": "| ρ1 after 2 attacks (μ 0.35, no filter): "
+        "key_5": "| ρ1 after 2 attacks: "
         + ", ".join(CONTROL_PROTOCOLS)
         + " | "
         + ", ".join(key_rho1)
@@ -566,8 +564,8 @@ def study_extinction(ctx: Context) -> dict[str, str]:
     last = spread(_floats(r["per_attack.rho1_after"])[-1] or math.nan for r in rows)
     return {
         "extinction": "\n".join(lines),
-        "key_6": f"| ρ1 after 6 sound-alone attacks, starting from {EXTINCTION_RHO1} "
-        f"(extinction) | {_fmt(last, 2)} |",
+        "key_6": f"| extinction: ρ1 after 6 sound-alone attacks from {EXTINCTION_RHO1} | "
+        f"{_fmt(last, 2)} |",
     }
 
 
@@ -690,7 +688,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if keys:
         rows = [blocks.pop(name) for name in keys]
         blocks["key"] = (
-            "| measured (20 seeds: median [central 95 %]; pred. = ceil(v*/μ) + 1) | result |\n"
+            "| 20 seeds: median [central 95 %]; pred. = ceil(v*/μ) + 1 | result |\n"
             "|---|---|\n" + "\n".join(rows)
         )
     command = "nice -n 15 ./scripts/sweep.sh --science --out results/science --docs docs"
