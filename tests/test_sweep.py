@@ -49,7 +49,7 @@ def test_two_runs_at_once_each_in_its_own_domain_with_one_row_each(first_sweep) 
     for row in rows:
         run_dir = out / "runs" / row["run_id"]
         assert json.loads((run_dir / "metrics.json").read_text())["mu"] == float(row["mu"])
-        assert not (run_dir / "run.mcap").exists()  # not kept unless asked for
+        assert not (run_dir / "bag").exists()  # the recording is not kept unless asked for
 
 
 def test_a_resumed_sweep_repeats_no_run_that_is_done(first_sweep) -> None:

@@ -8,7 +8,7 @@
 seed, each run in a process of its own with a ROS domain of its own (claimed with the same
 lock files as scripts/lib/common.sh, so sweeps, experiments and test runs on one machine never
 share one), and written to ``DIR/runs/<run id>/``: spec.json, run.log, metrics.json,
-timeseries.csv (and, with ``--keep-recordings``, run.mcap and figure.png), result.json.
+timeseries.csv (and, with ``--keep-recordings``, the recording bag/ and figure.png), result.json.
 
 - Several at once: ``--jobs N`` runs (default 2) on this machine, or, with ``--scheduler
   ADDRESS``, as tasks of an existing Dask cluster (Dask's distributed scheduler; each worker
@@ -33,6 +33,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -314,6 +315,7 @@ def make_row(
 
 def _run_in_this_process(folder: Path) -> int:
     """The child of :func:`run_one`: the experiment of folder/spec.json, written to folder."""
+    from amos_experiment.bag import BAG_FOLDER
     from amos_experiment.run_experiment import run
 
     spec = RunSpec.from_dict(json.loads((folder / "spec.json").read_text()))
@@ -321,7 +323,7 @@ def _run_in_this_process(folder: Path) -> int:
     print(f"run {spec.run_id()} in ROS domain {os.environ.get('ROS_DOMAIN_ID')}", flush=True)
     run(config, folder, in_process=spec.in_process)
     if not spec.keep_recordings:
-        (folder / "run.mcap").unlink(missing_ok=True)
+        shutil.rmtree(folder / BAG_FOLDER, ignore_errors=True)
     return 0
 
 
@@ -704,7 +706,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="start the nodes of each run as processes (default: all in the run's process)",
     )
-    parser.add_argument("--keep-recordings", action="store_true", help="keep run.mcap, figure.png")
+    parser.add_argument(
+        "--keep-recordings", action="store_true", help="keep the bag/ recording and figure.png"
+    )
     parser.add_argument(
         "--timeout", type=float, default=DEFAULT_RUN_TIMEOUT_S, help="wall-clock limit of a run (s)"
     )
