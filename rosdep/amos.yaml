@@ -16,3 +16,10 @@ python3-imageio-ffmpeg-pip:
   ubuntu:
     pip:
       packages: [imageio-ffmpeg]
+python3-distributed-pip:
+  debian:
+    pip:
+      packages: [distributed]
+  ubuntu:
+    pip:
+      packages: [distributed]

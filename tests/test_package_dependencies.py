@@ -3,7 +3,7 @@
 Each module's imports (all of them, also those inside functions or try blocks) are parsed; an
 import of another ROS package must be a dependency of that name, an import of a Python library
 must be declared with its rosdep key. Keys of Python libraries are those of ros/rosdistro
-(rosdep/python.yaml, read at commit 000730dc5f916eb05b15d3f183bd1c17bf1b4722) or, for the two
+(rosdep/python.yaml, read at commit 000730dc5f916eb05b15d3f183bd1c17bf1b4722) or, for those
 it lacks, this repository's rosdep/amos.yaml. A declared Python key nothing imports fails too.
 """
 
@@ -31,7 +31,11 @@ ROSDISTRO_KEYS = {
     "hypothesis": "python3-hypothesis",
 }
 #: Keys this repository defines (rosdep/amos.yaml), for libraries rosdistro has no key for.
-OWN_KEYS = {"rosbags": "python3-rosbags-pip", "imageio_ffmpeg": "python3-imageio-ffmpeg-pip"}
+OWN_KEYS = {
+    "rosbags": "python3-rosbags-pip",
+    "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
+    "distributed": "python3-distributed-pip",
+}
 #: ROS packages the code imports (their rosdep key is the package name).
 ROS_PACKAGES = {
     "rclpy",
