@@ -185,3 +185,66 @@ def test_invalid_filter_parameters_are_refused_and_the_filter_kept(graph) -> Non
     assert node.get_parameter("filter_q").value == pytest.approx(0.6)
     assert set_parameter(graph, "ico_node", "input_filter", "resonator").successful
     assert node.get_parameter("input_filter").value == "resonator"
+
+
+def test_rho1_stops_at_rho1_max_and_v_stays_within_what_cpg_node_accepts(graph) -> None:
+    """model.md D13: with rho1_max 0.7 the third and later paired attacks add nothing; v on the
+    sound alone is then 0.7, with the US as well 1.7 (rho0 + rho1_max)."""
+    graph.add(IcoNode, rho1_max=0.7)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    rho1_after = []
+    for _ in range(4):
+        paired_attack(graph, probe, out)
+        rho1_after.append(out[Topics.RHO1][-1].data)
+    assert rho1_after == pytest.approx([0.35, 0.70, 0.70, 0.70], abs=1e-6)
+    assert send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V]).data == (
+        pytest.approx(0.7, abs=1e-6)
+    )
+    v = send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V]).data
+    assert v == pytest.approx(1.7, abs=1e-6)
+
+
+def test_a_ceiling_below_the_learned_rho1_is_refused_with_the_reason(graph) -> None:
+    node = graph.add(IcoNode)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    paired_attack(graph, probe, out)
+    paired_attack(graph, probe, out)
+    result = set_parameter(graph, "ico_node", "rho1_max", 0.5, probe=probe)
+    assert not result.successful and "below the learned rho1" in result.reason
+    assert node.get_parameter("rho1_max").value == 2.0
+    assert set_parameter(graph, "ico_node", "rho1_max", 0.7, probe=probe).successful
+    paired_attack(graph, probe, out)
+    assert out[Topics.RHO1][-1].data == pytest.approx(0.70, abs=1e-6)  # learning stopped
+
+
+def test_parameter_ranges_keep_every_v_inside_what_cpg_node_accepts() -> None:
+    """The largest v the learner can compute, rho0 + rho1_max with both inputs at 1 (and 1 %
+    more for an input filter's overshoot), stays below the V_LIMIT cpg_node refuses beyond."""
+    from amos_common.names import V_LIMIT
+    from amos_learning.ico_node import PARAMETERS
+
+    ranges = {spec.name: spec.maximum for spec in PARAMETERS}
+    assert ranges["rho1_initial"] <= ranges["rho1_max"]
+    assert 1.01 * (ranges["rho0"] + ranges["rho1_max"]) < V_LIMIT
+
+
+def test_a_stored_weight_above_the_ceiling_is_used_at_the_ceiling(graph, tmp_path, capfd) -> None:
+    """A weight file from before the ceiling (26 paired attacks: 9.1) is restored as rho1_max,
+    with a warning; the file itself is kept until rho1 next changes."""
+    import json
+
+    from amos_learning.weight_store import WeightStore
+
+    weight_file = tmp_path / "rho1.json"
+    WeightStore(weight_file).save(9.1)
+    stored = weight_file.read_bytes()
+    graph.add(IcoNode, weight_file=str(weight_file))
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    assert out[Topics.RHO1][0].data == pytest.approx(2.0)
+    assert "above rho1_max = 2.0: using rho1_max" in capfd.readouterr().err
+    assert weight_file.read_bytes() == stored
+    assert send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V]).data == 2.0
+    assert json.loads(weight_file.read_text())["rho1"] == 9.1

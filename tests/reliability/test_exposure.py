@@ -36,6 +36,11 @@ UNSAFE = [
     (PreprocessNode, "aw.raw_max", -1.0, "raw_max", 2.0),
     (PreprocessNode, "ir7.raw_min", math.nan, "ir7.raw_min", -0.5),
     (IcoNode, "rho1_initial", -1.0, "rho1_initial", 0.5),
+    (IcoNode, "rho1_initial", 2.5, "must not exceed rho1_max", 1.5),
+    (IcoNode, "mu", 3.0, "mu", 1.0),
+    (IcoNode, "rho0", 5.0, "rho0", 2.0),
+    (IcoNode, "rho0", -1.0, "rho0", 0.0),
+    (IcoNode, "rho1_max", 4.5, "rho1_max", 3.0),
     (IcoNode, "input_timeout_s", 0.0, "input_timeout_s", 0.5),
 ]
 

@@ -14,6 +14,10 @@ TICK_RATE_HZ = 14.0
 #: Seconds between two repeats of the same throttled warning of a node.
 WARN_THROTTLE_S = 2.0
 
+#: learning/v beyond +-V_LIMIT is refused as garbage by its subscriber (cpg_node); the learner's
+#: parameter ranges keep every v it can compute well inside it.
+V_LIMIT = 10.0
+
 
 class Topics:
     """Relative topic names of the node graph."""

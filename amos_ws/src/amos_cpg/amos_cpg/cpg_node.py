@@ -8,7 +8,7 @@ from typing import Any
 
 from amos_common.diagnostics import DiagnosticsPublisher, EventCounts, Report, counts_report
 from amos_common.lifecycle import run_node
-from amos_common.names import DEFAULT_NAMESPACE, WARN_THROTTLE_S, NodeNames, Topics
+from amos_common.names import DEFAULT_NAMESPACE, V_LIMIT, WARN_THROTTLE_S, NodeNames, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
@@ -21,8 +21,6 @@ from amos_cpg.cpg import DEFAULT_PROFILE, PROFILES
 from amos_cpg.motor import INPUT_NAMES, GaitParams, LocomotionController
 from amos_cpg.patterns import DEFAULT_PATTERN, PATTERNS
 
-#: v = rho0*u0 + rho1*u1 exceeds 1 after learning; far beyond this it is refused as garbage.
-V_LIMIT = 10.0
 _OBSTACLE_SIDES = ("obstacle_left", "obstacle_right")
 
 PARAMETERS: tuple[ParamSpec, ...] = (

@@ -41,6 +41,7 @@ from amos_cpg.cpg import DEFAULT_PROFILE, PROFILES
 from amos_cpg.patterns import DEFAULT_PATTERN, PATTERNS
 from amos_learning.filters import INPUT_FILTERS
 from amos_learning.ico import DEFAULT_MU
+from amos_learning.ico_node import MU_MAX
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.world import DEFAULT_WORLD, WORLDS
 from rclpy.context import Context
@@ -511,8 +512,8 @@ def main(argv: list[str] | None = None) -> int:
     options = parser.parse_args(argv)
     if options.attacks < 1:
         parser.error("--attacks must be at least 1")
-    if not math.isfinite(options.mu) or options.mu < 0:
-        parser.error("--mu must be a finite number >= 0")
+    if not math.isfinite(options.mu) or not 0 <= options.mu <= MU_MAX:
+        parser.error(f"--mu must be a number in [0, {MU_MAX:g}] (ico_node's range)")
 
     out_dir = options.out
     if out_dir is None:

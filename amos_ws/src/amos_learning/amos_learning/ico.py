@@ -19,9 +19,17 @@ In discrete time with the one-step difference du0(t) = u0(t) - u0(t-1), one tick
     v(t)    = rho0 * u0(t) + rho1(t) * u1(t),
 
 so a US onset (0 -> 1 in one tick) while the CS is on adds exactly mu to rho1 (0.35 per paired
-attack with the paper's mu), and rho1 never decreases. Within a tick rho1 is updated first and v is
-computed with the new rho1: the attack that teaches the weight already uses it. The US "before the
-first sample" is taken as 0, so a US that is already on at the first sample counts as an onset.
+attack with the paper's mu), and rho1 never decreases. Within a tick rho1 is updated first and v
+is computed with the new rho1: the attack that teaches the weight already uses it. The US "before
+the first sample" is taken as 0, so a US that is already on at the first sample counts as an
+onset.
+
+Bounded learning (ours, docs/model.md §2 and D13; the paper has no bound): rho1 stops at the
+ceiling ``rho1_max``,
+
+    rho1(t) = min(rho1(t-1) + mu * u1(t) * du0(t), rho1_max),
+
+so v = rho0 * u0 + rho1 * u1 never exceeds rho0 + rho1_max, however many attacks are paired.
 
 Inputs are the binary outputs of the preprocessing, but any value in [0, 1] is accepted; values
 outside [0, 1] are refused, because a negative u1 or a US above 1 would let rho1 shrink or jump.
@@ -33,6 +41,8 @@ output to the filtered u0, u1: the weight change then depends on the CS-to-US in
 """
 
 from __future__ import annotations
+
+import math
 
 from amos_common.names import TICK_RATE_HZ
 from amos_common.validation import finite
@@ -48,6 +58,11 @@ from amos_learning.filters import (
 DEFAULT_MU = 0.35
 #: The paper's fixed weight of the reflex input.
 DEFAULT_RHO0 = 1.0
+#: Ours (the paper has no bound): the ceiling of rho1. v = rho1 on the sound alone; the escape
+#: profile uses v only up to 1 (it clips v to [0, 1]), and the paper profile walks fastest near
+#: v = 2 (0.24 m/s at v = 2.1) and slower beyond it (0.07 m/s at 4, standing still at 6), so a
+#: larger rho1 has no use; the paper's experiment needs rho1 = 1.40 (docs/model.md §4).
+DEFAULT_RHO1_MAX = 2.0
 
 
 def _unit_interval(name: str, value: object) -> float:
@@ -61,7 +76,8 @@ class IcoLearner:
     """The learner neuron with its plastic synapse rho1.
 
     State: ``rho1``, the previous US sample ``previous_u0`` (starts at 0) and the last output ``v``
-    (starts at 0). ``learning_enabled`` False freezes rho1; v is still computed.
+    (starts at 0). ``learning_enabled`` False freezes rho1; v is still computed. ``rho1_max`` is
+    the ceiling learning stops at (``math.inf``: the paper's unbounded rule).
     """
 
     def __init__(
@@ -70,13 +86,16 @@ class IcoLearner:
         rho0: float = DEFAULT_RHO0,
         rho1: float = 0.0,
         learning_enabled: bool = True,
+        rho1_max: float = DEFAULT_RHO1_MAX,
     ) -> None:
         self._mu = 0.0
         self._rho0 = 0.0
         self._rho1 = 0.0
+        self._rho1_max = math.inf
         self._learning_enabled = True
         self.mu = mu
         self.rho0 = rho0
+        self.rho1_max = rho1_max
         self.rho1 = rho1
         self.learning_enabled = learning_enabled
         self._previous_u0 = 0.0
@@ -129,7 +148,29 @@ class IcoLearner:
 
     @rho1.setter
     def rho1(self, value: float) -> None:
-        self._rho1 = finite("rho1", value)
+        number = finite("rho1", value)
+        if number > self._rho1_max:
+            raise ValueError(f"rho1 must not exceed rho1_max = {self._rho1_max}, got {number}")
+        self._rho1 = number
+
+    @property
+    def rho1_max(self) -> float:
+        """The ceiling of rho1: learning stops there (``math.inf``: no ceiling)."""
+        return self._rho1_max
+
+    @rho1_max.setter
+    def rho1_max(self, value: float) -> None:
+        if value != math.inf:
+            value = finite("rho1_max", value)
+        if value < 0.0:
+            raise ValueError(f"rho1_max must be >= 0, got {value}")
+        if value < self._rho1:
+            # Lowering the ceiling below the weight would unlearn: refused, never clipped.
+            raise ValueError(
+                f"rho1_max = {value} is below the learned rho1 = {self._rho1}; "
+                "reset rho1 first (~/reset) to lower the ceiling"
+            )
+        self._rho1_max = float(value)
 
     @property
     def learning_enabled(self) -> bool:
@@ -165,7 +206,7 @@ class IcoLearner:
         us, cs = self._filter0.step(x0), self._filter1.step(x1)
         du0 = us - self._previous_u0
         if learn and self._learning_enabled and du0 > 0.0:
-            self._rho1 += self._mu * cs * du0
+            self._rho1 = min(self._rho1 + self._mu * cs * du0, self._rho1_max)
         self._previous_u0 = us
         self._v = self._rho0 * us + self._rho1 * cs
         return self._v

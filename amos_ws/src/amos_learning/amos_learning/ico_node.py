@@ -35,18 +35,51 @@ from amos_learning.filters import (
     MIN_FILTER_Q,
     Resonator,
 )
-from amos_learning.ico import DEFAULT_MU, DEFAULT_RHO0, IcoLearner
+from amos_learning.ico import DEFAULT_MU, DEFAULT_RHO0, DEFAULT_RHO1_MAX, IcoLearner
 from amos_learning.weight_store import WeightStore
 
+#: Upper ends of the ranges (ours; the paper gives only mu = 0.35 and rho0 = 1). One paired
+#: onset adds mu, so a mu of 2 fills the default ceiling in one trial; with rho0 and rho1_max at
+#: most 4, v = rho0*u0 + rho1*u1 stays within 8, well inside the V_LIMIT cpg_node accepts.
+MU_MAX = 2.0
+RHO0_MAX = 4.0
+RHO1_LIMIT = 4.0
+
 PARAMETERS = (
-    ParamSpec("mu", DEFAULT_MU, "learning rate of rho1", minimum=0.0),
-    ParamSpec("rho0", DEFAULT_RHO0, "fixed weight of the reflex input u0 (US)"),
-    ParamSpec("rho1_initial", 0.0, "rho1 at first start and after ~/reset", minimum=0.0),
+    ParamSpec(
+        "mu",
+        DEFAULT_MU,
+        "learning rate: one paired US onset adds mu to rho1",
+        minimum=0.0,
+        maximum=MU_MAX,
+    ),
+    ParamSpec(
+        "rho0",
+        DEFAULT_RHO0,
+        "fixed weight of the reflex input u0 (US)",
+        minimum=0.0,
+        maximum=RHO0_MAX,
+    ),
+    ParamSpec(
+        "rho1_max",
+        DEFAULT_RHO1_MAX,
+        "ceiling of rho1: learning stops there (docs/model.md D13); never below the learned rho1",
+        minimum=0.0,
+        maximum=RHO1_LIMIT,
+    ),
+    ParamSpec(
+        "rho1_initial",
+        0.0,
+        "rho1 at first start and after ~/reset (at most rho1_max)",
+        minimum=0.0,
+        maximum=RHO1_LIMIT,
+    ),
     ParamSpec("learning_enabled", True, "whether rho1 may change"),
     ParamSpec(
         "input_timeout_s",
         1.0,
-        "a tick after a longer silence of cs/us is not learned from (stale input)",
+        "a tick after a longer silence of cs/us is not learned from (stale input); simulated "
+        "time with use_sim_time, else wall time",
         unit="s",
         minimum=0.01,
     ),
@@ -97,7 +130,8 @@ class IcoNode(Node):
         #: What happened to the weight file at start, for the diagnostics (None: nothing).
         self._store_problem: str | None = None
         self._store_error: str | None = None
-        self._last_tick: float | None = None
+        #: (sim time?, time in s) of the last tick, for the staleness check.
+        self._last_tick: tuple[bool, float] | None = None
         self._learner.reset(self._initial_rho1())
         self._held = {"cs": 0.0, "us": 0.0}
         # Inputs refused since the last tick: that tick holds a guess and is not learned from.
@@ -114,9 +148,16 @@ class IcoNode(Node):
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
 
     def _configure(self, values: dict[str, Any]) -> None:
-        # The filter first: it may refuse the values, and then nothing else may change. f and
-        # Q are checked even while input_filter is none, so that a later switch cannot fail.
+        # What may refuse comes before anything changes: the resonator's f and Q (checked even
+        # while input_filter is none, so that a later switch cannot fail), rho1_initial above
+        # the ceiling, and a ceiling below the learned rho1 (it would unlearn).
         Resonator(values["filter_hz"], values["filter_q"])
+        if values["rho1_initial"] > values["rho1_max"]:
+            raise ValueError(
+                f"rho1_initial ({values['rho1_initial']}) must not exceed rho1_max "
+                f"({values['rho1_max']})"
+            )
+        self._learner.rho1_max = values["rho1_max"]
         wanted = (values["input_filter"], values["filter_hz"], values["filter_q"])
         if wanted != self._filter_settings:
             self._learner.set_input_filter(*wanted)
@@ -154,6 +195,14 @@ class IcoNode(Node):
         if result.rho1 is None:
             self.get_logger().info(f"rho1 = {initial} (nothing stored in {self._store.path} yet)")
             return initial
+        if result.rho1 > self._learner.rho1_max:
+            # A weight learned before the ceiling existed, or under a higher one.
+            self.get_logger().warning(
+                f"rho1 = {result.rho1} restored from {self._store.path} is above rho1_max = "
+                f"{self._learner.rho1_max}: using rho1_max (the file keeps {result.rho1} until "
+                "rho1 next changes)"
+            )
+            return self._learner.rho1_max
         self.get_logger().info(f"rho1 = {result.rho1} restored from {self._store.path}")
         return result.rho1
 
@@ -173,28 +222,47 @@ class IcoNode(Node):
             return
         refused, self._refused = self._refused, set()
         before = self._learner.rho1
-        # The first tick after a (re)start, or after the input was silent (the node upstream
-        # died), has no fresh previous US sample: no derivative, so no learning, from it.
-        now = time.monotonic()
-        fresh = (
-            self._last_tick is not None and now - self._last_tick <= self.params["input_timeout_s"]
-        )
-        if self._last_tick is not None and not fresh:
-            self._events.add("silences")
-            self.get_logger().warning(
-                f"input was silent for {now - self._last_tick:.1f} s: not learning from the "
-                "first tick after it"
-            )
-        self._last_tick = now
+        fresh = self._fresh_tick()
         v = self._learner.step(u0=tick["us"], u1=tick["cs"], learn=fresh and not refused)
         if self._learner.rho1 != before:
+            at_ceiling = self._learner.rho1 == self._learner.rho1_max
             self.get_logger().info(
                 f"US onset with CS on: rho1 {before:.4g} -> {self._learner.rho1:.4g}"
+                + (" (the ceiling rho1_max: learning stops here)" if at_ceiling else "")
             )
             self._unsaved = True
         self._save_if_needed()
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
         self._v_pub.publish(Float32(data=v))
+
+    def _fresh_tick(self) -> bool:
+        """Whether this tick follows the previous one within ``input_timeout_s``.
+
+        The first tick after a (re)start, or after the input was silent (the node upstream died,
+        or the simulation restarted), has no fresh previous US sample: no derivative, so no
+        learning, from it. Time is the node's clock: the simulation's /clock with use_sim_time,
+        so that a stall of a process in lockstep (the whole graph waits) is no silence; the
+        monotonic wall clock otherwise."""
+        clock = self.get_clock()
+        sim_time = clock.ros_time_is_active
+        now = clock.now().nanoseconds * 1e-9 if sim_time else time.monotonic()
+        last, self._last_tick = self._last_tick, (sim_time, now)
+        if last is None:
+            return False
+        if last[0] != sim_time:
+            return False  # use_sim_time switched: the two times do not compare
+        gap = now - last[1]
+        if 0.0 <= gap <= self.params["input_timeout_s"]:
+            return True
+        self._events.add("silences")
+        what = "simulated" if sim_time else "wall"
+        reason = (
+            f"the {what} clock went back by {-gap:.2f} s (a new simulation?)"
+            if gap < 0
+            else f"input was silent for {gap:.1f} s ({what} time)"
+        )
+        self.get_logger().warning(f"{reason}: not learning from the first tick after it")
+        return False
 
     def _save_if_needed(self) -> None:
         if self._store is None:
@@ -231,6 +299,7 @@ class IcoNode(Node):
         report = Report(
             values={
                 "rho1": self._learner.rho1,
+                "rho1_max": self._learner.rho1_max,
                 "learning_enabled": self._learner.learning_enabled,
                 "weight_file": str(self._store.path) if self._store else "(not stored)",
                 "weight_unsaved": self._unsaved,

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from amos_learning.ico import IcoLearner
+from amos_learning.ico import DEFAULT_RHO1_MAX, IcoLearner
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -80,6 +80,58 @@ def test_enabling_learning_again_resumes_learning() -> None:
     learner.learning_enabled = True
     paired_attack(learner)
     assert learner.rho1 == pytest.approx(0.35, abs=1e-12)
+
+
+def test_rho1_stops_at_its_ceiling_however_many_attacks_are_paired() -> None:
+    """model.md D13: each paired attack adds mu until rho1_max, then nothing; v on the sound
+    alone is then rho1_max and never more (the paper's rule would reach 0.35 * 30 = 10.5)."""
+    learner = IcoLearner(mu=0.35, rho1_max=1.2)
+    rho1_after_attacks = []
+    for _ in range(30):
+        paired_attack(learner)
+        rho1_after_attacks.append(learner.rho1)
+    assert rho1_after_attacks[:4] == pytest.approx([0.35, 0.70, 1.05, 1.2], abs=1e-12)
+    assert set(rho1_after_attacks[3:]) == {1.2}
+    assert learner.step(US_OFF, CS_ON) == 1.2
+    assert learner.step(US_ON, CS_ON) == pytest.approx(1.0 + 1.2)  # rho0 + rho1_max at most
+
+
+def test_default_ceiling_leaves_room_for_the_papers_four_attacks() -> None:
+    """docs/model.md §4: the paper profile is caught four times (rho1 = 1.40) before it walks
+    forward on the sound; the default ceiling must not cut that short."""
+    learner = IcoLearner(mu=0.35)
+    for _ in range(4):
+        paired_attack(learner)
+    assert learner.rho1 == pytest.approx(1.40, abs=1e-12)
+    assert learner.rho1_max == DEFAULT_RHO1_MAX >= 1.40
+
+
+def test_an_infinite_ceiling_is_the_papers_unbounded_rule() -> None:
+    learner = IcoLearner(mu=0.35, rho1_max=math.inf)
+    for _ in range(30):
+        paired_attack(learner)
+    assert learner.rho1 == pytest.approx(0.35 * 30, abs=1e-9)
+
+
+def test_a_ceiling_below_the_learned_rho1_is_refused_and_nothing_is_unlearned() -> None:
+    learner = IcoLearner(mu=0.35)
+    paired_attack(learner)
+    paired_attack(learner)
+    with pytest.raises(ValueError, match="below the learned rho1"):
+        learner.rho1_max = 0.5
+    assert (learner.rho1, learner.rho1_max) == (pytest.approx(0.70), DEFAULT_RHO1_MAX)
+    learner.rho1_max = 0.70  # at the learned weight: accepted, and learning stops there
+    paired_attack(learner)
+    assert learner.rho1 == pytest.approx(0.70)
+
+
+def test_a_weight_above_the_ceiling_is_refused() -> None:
+    with pytest.raises(ValueError, match="must not exceed rho1_max"):
+        IcoLearner(rho1=2.5, rho1_max=2.0)
+    learner = IcoLearner(rho1_max=1.0)
+    with pytest.raises(ValueError, match="must not exceed rho1_max"):
+        learner.reset(1.5)
+    assert learner.rho1 == 0.0
 
 
 def test_mu_of_one_learns_in_one_trial() -> None:
@@ -185,7 +237,8 @@ def test_rho1_grows_by_mu_per_paired_onset_and_never_decreases(
         previous_us = u0
         assert learner.rho1 >= previous_rho1
         previous_rho1 = learner.rho1
-    assert learner.rho1 == pytest.approx(mu * paired_onsets)
+    # Each paired onset adds mu, up to the ceiling (model.md §2, D13).
+    assert learner.rho1 == pytest.approx(min(mu * paired_onsets, DEFAULT_RHO1_MAX))
 
 
 @pytest.mark.parametrize(
@@ -214,6 +267,8 @@ def test_bad_input_is_refused_and_state_is_unchanged(u0: float, u1: float, messa
         ("mu", math.nan),
         ("rho0", math.inf),
         ("rho1", math.nan),
+        ("rho1_max", -0.1),
+        ("rho1_max", math.nan),
         ("learning_enabled", 1),
         ("learning_enabled", "yes"),
     ],

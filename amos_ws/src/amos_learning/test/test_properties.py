@@ -2,8 +2,8 @@
 
 test_ico.py checks binary inputs (rho1 = mu per paired onset); these take graded inputs, bad
 samples mixed in, the learn flag and learning_enabled switched at random, and any usable
-settings: rho1 never decreases, grows by at most mu·CS·(rise of US) per tick, and v stays
-finite and equal to rho0·u0 + rho1·u1.
+settings: rho1 never decreases, grows by mu·CS·(rise of US) per tick up to its ceiling rho1_max,
+and v stays finite, equal to rho0·u0 + rho1·u1 and within |rho0| + rho1_max.
 """
 
 from __future__ import annotations
@@ -31,12 +31,18 @@ tick = st.tuples(sample, sample, st.booleans(), st.booleans())  # u0, u1, learn,
     st.floats(min_value=0.0, max_value=5.0),
     st.floats(min_value=-10.0, max_value=10.0),
     st.floats(min_value=0.0, max_value=10.0),
+    st.floats(min_value=0.0, max_value=10.0),
     st.lists(tick, max_size=60),
 )
 def test_rho1_never_decreases_and_v_stays_finite_for_any_sequence(
-    mu: float, rho0: float, rho1: float, ticks: list[tuple[float, float, bool, bool]]
+    mu: float,
+    rho0: float,
+    rho1: float,
+    headroom: float,
+    ticks: list[tuple[float, float, bool, bool]],
 ) -> None:
-    learner = IcoLearner(mu=mu, rho0=rho0, rho1=rho1)
+    rho1_max = rho1 + headroom
+    learner = IcoLearner(mu=mu, rho0=rho0, rho1=rho1, rho1_max=rho1_max)
     for u0, u1, learn, enabled in ticks:
         learner.learning_enabled = enabled
         before = (learner.rho1, learner.previous_u0, learner.v)
@@ -50,12 +56,14 @@ def test_rho1_never_decreases_and_v_stays_finite_for_any_sequence(
         gain = learner.rho1 - rho1_before
         assert gain >= 0.0  # never unlearned
         if learn and enabled:
-            assert gain == pytest.approx(mu * u1 * max(0.0, u0 - previous_u0), abs=1e-12)
+            rule = mu * u1 * max(0.0, u0 - previous_u0)
+            assert gain == pytest.approx(min(rule, rho1_max - rho1_before), abs=1e-12)
         else:
             assert gain == 0.0
+        assert learner.rho1 <= rho1_max  # the ceiling (model.md D13)
         assert math.isfinite(learner.rho1) and math.isfinite(v)
         assert v == learner.v == pytest.approx(rho0 * u0 + learner.rho1 * u1, abs=1e-9)
-        assert abs(v) <= abs(rho0) + learner.rho1 + 1e-9
+        assert abs(v) <= abs(rho0) + rho1_max + 1e-9
         assert learner.previous_u0 == u0
 
 
@@ -64,7 +72,7 @@ def test_rho1_never_decreases_and_v_stays_finite_for_any_sequence(
 def test_total_gain_is_bounded_by_mu_times_the_rises_of_the_us(
     mu: float, ticks: list[tuple[float, float]]
 ) -> None:
-    learner = IcoLearner(mu=mu)
+    learner = IcoLearner(mu=mu, rho1_max=math.inf)
     rises, previous = 0.0, 0.0
     for u0, u1 in ticks:
         learner.step(u0, u1)
