@@ -277,20 +277,25 @@ def set_parameter(
 
 class Commander:
     """Answers each tick's sensors (IR7 comes last in a tick) with ``script(tick)``, as the
-    controller would; a script returning None leaves that tick unanswered."""
+    controller would, stamped with the tick's /clock (as cpg_node stamps its commands); a
+    script returning None leaves that tick unanswered."""
 
     def __init__(self, probe: Probe, script: Callable[[int], Any]) -> None:
+        from amos_common.tick_clock import TickClock
         from sensor_msgs.msg import JointState
 
         self.tick = 0
         self.script = script
         self.publisher = probe.publisher(Topics.JOINT_COMMANDS, JointState)
+        self.clock = TickClock(probe)
         probe.create_subscription(Float32, Topics.IR7, self._answer, 10)
 
     def _answer(self, _: Float32) -> None:
         command = self.script(self.tick)
         self.tick += 1
         if command is not None:
+            if self.clock.stamp is not None:
+                command.header.stamp = self.clock.stamp
             self.publisher.publish(command)
 
 

@@ -1,4 +1,9 @@
-"""cpg_node: the learner output v in, the 20 joint position commands out, once per tick."""
+"""cpg_node: the learner output v in, the 20 joint position commands out, once per tick.
+
+Each command is stamped with the simulated time of the tick it answers (the newest /clock,
+amos_common.tick_clock), so that the bridge in lockstep steps only on the answer to its current
+tick; without a /clock (no simulation) the stamp is the node's clock.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +17,7 @@ from amos_common.names import DEFAULT_NAMESPACE, V_LIMIT, WARN_THROTTLE_S, NodeN
 from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
+from amos_common.tick_clock import TickClock
 from amos_common.validation import checked_value
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -71,6 +77,9 @@ class CpgNode(Node):
         self._pending: dict[str, float] = {}
         self._reactive = False
         self.params = ValidatedParameters(self, PARAMETERS, self._configure)
+        # Created before the input subscriptions: a waitset executor that finds a tick's /clock
+        # and its v ready together takes the clock first.
+        self._tick_clock = TickClock(self)
         self._pub = self.create_publisher(JointState, Topics.JOINT_COMMANDS, TICK_QOS)
         self.create_subscription(Float32, Topics.V, self._on_v, TICK_QOS)
         for side, topic in zip(_OBSTACLE_SIDES, (Topics.OBSTACLE_LEFT, Topics.OBSTACLE_RIGHT)):
@@ -147,7 +156,8 @@ class CpgNode(Node):
     def _step(self, v: float, obstacles: tuple[float, float] | None) -> None:
         positions = self._controller.step(v, obstacles)
         command = JointState()
-        command.header.stamp = self.get_clock().now().to_msg()
+        tick = self._tick_clock.stamp
+        command.header.stamp = tick if tick is not None else self.get_clock().now().to_msg()
         command.name = list(JOINT_NAMES)
         command.position = [float(p) for p in positions]
         self._pub.publish(command)

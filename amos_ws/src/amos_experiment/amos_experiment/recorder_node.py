@@ -221,9 +221,11 @@ class RecorderNode(Node):
             self.table.start_tick(self.sim_time)
             self.ticks += 1
         elif topic == Topics.JOINT_COMMANDS:
+            # The answer to the tick it is stamped with (cpg_node stamps the tick's sim time).
             command = deserialize_message(data, JointState)
             if len(command.position) > _TC_INDEX:
-                self.table.update(m_tc=command.position[_TC_INDEX])
+                answered = command.header.stamp.sec + command.header.stamp.nanosec * 1e-9
+                self.table.answer(answered, m_tc=command.position[_TC_INDEX])
         elif topic == Topics.ODOM:
             pose = _cdr_odom_pose(data)
             self._on_odom(*pose)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections import deque
 from pathlib import Path
 
 from amos_common.names import SCENARIO_FIELDS
@@ -17,7 +18,7 @@ COLUMNS: dict[str, str] = {
     "us": "unconditioned stimulus (preprocessed IR7), 0/1",
     "rho1": "plastic weight",
     "v": "learner output",
-    "m_tc": "motor command of the right front TC joint TR1 (the paper's M), rad",
+    "m_tc": "motor command of the right front TC joint TR1 (the paper's M) answering the tick, rad",
     "forward_speed": "body displacement along its heading over the last tick / tick, m/s",
     "predator_distance": "tail tip to predator, m (inf when none)",
     "attack": "current attack, 1-based (0 before the first)",
@@ -48,19 +49,48 @@ def scenario_columns(data: tuple[float, ...]) -> dict[str, float]:
     }
 
 
+#: How many closed rows back a late answer to a tick may still be recorded in its row.
+ANSWER_REACH = 28
+
+
 class TickTable:
-    """Collects the newest value of each column and closes a row once per tick."""
+    """Collects the newest value of each column and closes a row once per tick.
+
+    The answer to a tick (the joint command stamped with its time) goes to that tick's row
+    (:meth:`answer`), even when it arrives after the next tick has begun; like the bridge in
+    lockstep, a tick takes its first answer only."""
 
     def __init__(self) -> None:
         self.rows: list[dict[str, float]] = []
         self._current: dict[str, float] = {name: math.nan for name in COLUMNS}
         self._open = False
+        self._answered: deque[float] = deque(maxlen=ANSWER_REACH + 1)
 
     def update(self, **values: float) -> None:
+        _check_columns(values)
         for name, value in values.items():
-            if name not in COLUMNS:
-                raise ValueError(f"unknown column {name!r}")
             self._current[name] = float(value)
+
+    def answer(self, t: float, **values: float) -> bool:
+        """Record ``values`` as the answer to the tick at sim time ``t``: in the open row, or in
+        one of the last ``ANSWER_REACH`` rows when it comes late. A second answer to the same
+        tick, or one to a tick not in reach (stray, unstamped, not yet begun), is ignored;
+        returns whether the answer was taken. A tick without an answer repeats the previous
+        one's values."""
+        _check_columns(values)
+        if t in self._answered:
+            return False
+        if self._open and self._current["t"] == t:
+            self.update(**values)
+        else:
+            row = next((r for r in reversed(self.rows[-ANSWER_REACH:]) if r["t"] == t), None)
+            if row is None:
+                return False
+            row.update({name: float(value) for name, value in values.items()})
+            if self._open and self._current["t"] > t and self._current["t"] not in self._answered:
+                self.update(**values)  # the open row, unanswered so far, repeats the newest
+        self._answered.append(t)
+        return True
 
     def start_tick(self, t: float) -> None:
         """A new tick began at sim time ``t``: close the previous row first."""
@@ -82,6 +112,12 @@ class TickTable:
             writer.writeheader()
             for row in self.rows:
                 writer.writerow({k: f"{v:.6g}" for k, v in row.items()})
+
+
+def _check_columns(values: dict[str, float]) -> None:
+    for name in values:
+        if name not in COLUMNS:
+            raise ValueError(f"unknown column {name!r}")
 
 
 def read_csv(path: Path) -> dict[str, list[float]]:

@@ -28,6 +28,28 @@ def test_table_closes_one_row_per_tick_with_the_newest_values(tmp_path: Path) ->
     assert math.isnan(columns["aw_raw"][0])
 
 
+TICK = 1 / 14
+
+
+def test_a_ticks_answer_goes_to_its_row_however_late_and_only_its_first() -> None:
+    """m_tc is the command stamped with the row's tick: a late one lands in its own row, the
+    open row repeats it while it has no answer of its own, and a second, stale or unstamped
+    command (stamp 0: the first tick's time) changes nothing (docs/interfaces.md, Timing)."""
+    table = TickTable()
+    table.start_tick(0.0)
+    assert table.answer(0.0, m_tc=0.1)
+    table.start_tick(TICK)
+    table.start_tick(2 * TICK)  # tick 1's answer is late: it comes in tick 2
+    assert table.answer(TICK, m_tc=0.2)
+    assert not table.answer(TICK, m_tc=9.0)  # a second answer to tick 1
+    assert not table.answer(0.0, m_tc=9.0)  # unstamped, or stale: tick 0 has its answer
+    assert not table.answer(5 * TICK, m_tc=9.0)  # a tick that has not begun
+    table.start_tick(3 * TICK)
+    assert table.answer(3 * TICK, m_tc=0.4)  # tick 2 gets none
+    table.close_tick()
+    assert [row["m_tc"] for row in table.rows] == [0.1, 0.2, 0.2, 0.4]
+
+
 def test_unknown_column_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown column"):
         TickTable().update(speed=1.0)

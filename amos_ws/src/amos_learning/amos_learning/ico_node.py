@@ -21,6 +21,7 @@ from amos_common.lifecycle import run_node
 from amos_common.names import DEFAULT_NAMESPACE, WARN_THROTTLE_S, NodeNames, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
+from amos_common.tick_clock import TickClock
 from amos_common.ticks import TickJoiner
 from amos_common.validation import checked_value
 from rclpy.node import Node
@@ -78,8 +79,8 @@ PARAMETERS = (
     ParamSpec(
         "input_timeout_s",
         1.0,
-        "a tick after a longer silence of cs/us is not learned from (stale input); simulated "
-        "time with use_sim_time, else wall time",
+        "a tick after a longer silence of cs/us is not learned from (stale input); in simulated "
+        "time (/clock) wherever a simulation publishes it, else in wall time",
         unit="s",
         minimum=0.01,
     ),
@@ -139,6 +140,8 @@ class IcoNode(Node):
         # One logger per input, so that one input's throttled warning never hides the other's.
         self._input_loggers = {name: self.get_logger().get_child(name) for name in self._held}
         self._joiner = TickJoiner(("cs", "us"))
+        # Before the input subscriptions (a waitset executor then takes a tick's clock first).
+        self._tick_clock = TickClock(self)
         self._rho1_pub = self.create_publisher(Float32, Topics.RHO1, LATCHED_QOS)
         self._v_pub = self.create_publisher(Float32, Topics.V, TICK_QOS)
         self.create_subscription(Float32, Topics.CS, lambda m: self._on_input("cs", m), TICK_QOS)
@@ -240,24 +243,23 @@ class IcoNode(Node):
 
         The first tick after a (re)start, or after the input was silent (the node upstream died,
         or the simulation restarted), has no fresh previous US sample: no derivative, so no
-        learning, from it. Time is the node's clock: the simulation's /clock with use_sim_time,
-        so that a stall of a process in lockstep (the whole graph waits) is no silence; the
-        monotonic wall clock otherwise."""
-        clock = self.get_clock()
-        sim_time = clock.ros_time_is_active
-        now = clock.now().nanoseconds * 1e-9 if sim_time else time.monotonic()
-        last, self._last_tick = self._last_tick, (sim_time, now)
+        learning, from it. Time is the simulated time of the newest tick (/clock) wherever a
+        simulation publishes one, so that a process that stalls in lockstep (the whole graph
+        waits for it) makes no silence; the monotonic wall clock where none does."""
+        sim_time = self._tick_clock.seconds
+        now = sim_time if sim_time is not None else time.monotonic()
+        last, self._last_tick = self._last_tick, (sim_time is not None, now)
         if last is None:
             return False
-        if last[0] != sim_time:
-            return False  # use_sim_time switched: the two times do not compare
+        if last[0] != (sim_time is not None):
+            return False  # the first /clock: the two times do not compare
         gap = now - last[1]
         if 0.0 <= gap <= self.params["input_timeout_s"]:
             return True
         self._events.add("silences")
-        what = "simulated" if sim_time else "wall"
+        what = "simulated" if sim_time is not None else "wall"
         reason = (
-            f"the {what} clock went back by {-gap:.2f} s (a new simulation?)"
+            f"the simulated clock went back by {-gap:.2f} s (a new simulation?)"
             if gap < 0
             else f"input was silent for {gap:.1f} s ({what} time)"
         )

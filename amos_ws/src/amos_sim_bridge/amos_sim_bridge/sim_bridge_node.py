@@ -3,9 +3,11 @@
 Modes (read-only after start):
 - ``realtime``: a wall-clock timer ticks at ``rate_hz``; the newest command is applied each tick.
 - ``lockstep``: as fast as the graph answers. The sensors of tick k are published, then the
-  simulation waits for the joint command that answers them (the first command received after
-  publishing) before stepping to tick k+1; after ``lockstep_timeout_s`` it steps anyway with the
-  held command and logs it. Results therefore do not depend on the machine's speed.
+  simulation waits for the joint command that answers them, the first one stamped with tick k's
+  simulated time (cpg_node stamps each command with the tick it answers), before stepping to
+  tick k+1; a command stamped otherwise (stale, stray, unstamped) is dropped with a throttled
+  warning, neither applied nor taken as the answer. After ``lockstep_timeout_s`` it steps anyway
+  with the held command and logs it. Results therefore do not depend on the machine's speed.
 """
 
 from __future__ import annotations
@@ -150,6 +152,8 @@ class SimBridgeNode(Node):
         self._last_command_time = -math.inf
         self._holding_safe = False
         self._awaiting = False
+        #: Lockstep: the stamp (sec, nanosec) of the tick waiting for its command.
+        self._tick_stamp: tuple[int, int] | None = None
         self._deadline = 0.0
         self._started = False
         self._stopped = False
@@ -197,6 +201,11 @@ class SimBridgeNode(Node):
 
     # --- commands -------------------------------------------------------------------------
     def _on_command(self, message: JointState) -> None:
+        if self._stopped:
+            return  # the scenario has finished: the answer to the last tick changes nothing
+        if self.params["mode"] == "lockstep" and not self._answers_this_tick(message):
+            self._drop_stray(message)
+            return
         target = self._validated_command(message)
         if target is not None:
             self._command = target
@@ -207,6 +216,31 @@ class SimBridgeNode(Node):
         if self._awaiting:
             self._awaiting = False
             self._tick()
+
+    def _answers_this_tick(self, message: JointState) -> bool:
+        stamp = (message.header.stamp.sec, message.header.stamp.nanosec)
+        return self._awaiting and stamp == self._tick_stamp
+
+    def _drop_stray(self, message: JointState) -> None:
+        """A command that does not answer the tick lockstep waits for: neither applied nor taken
+        as the answer, so that it can change nothing the run computes."""
+        self._events.add("stray_commands")
+        stamp = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+        if not self._awaiting:
+            why = "no tick is waiting for a command"
+        elif stamp == 0.0:
+            why = "it is unstamped"
+        elif stamp > self.sim.time + 1e6:
+            why = "it carries a wall-clock stamp (is it from cpg_node, with a /clock?)"
+        elif stamp < self.sim.time:
+            why = "it answers an earlier tick"
+        else:
+            why = "it is not stamped with the current tick"
+        self.get_logger().warning(
+            f"lockstep: joint command stamped {stamp:.3f} s dropped at t = {self.sim.time:.3f} s:"
+            f" {why}",
+            throttle_duration_sec=WARN_THROTTLE_S,
+        )
 
     def _validated_command(self, message: JointState) -> np.ndarray | None:
         if not message.name:
@@ -305,6 +339,8 @@ class SimBridgeNode(Node):
             self.get_logger().info(f"scenario finished at t = {self.sim.time:.2f} s; stopping")
             return
         if self.params["mode"] == "lockstep":
+            stamp = _stamp(self.sim.time)
+            self._tick_stamp = (stamp.sec, stamp.nanosec)
             self._awaiting = True
             self._deadline = time.monotonic() + self.params["lockstep_timeout_s"]
 
