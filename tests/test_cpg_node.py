@@ -65,3 +65,32 @@ def test_unknown_profile_is_refused_and_paper_takes_effect_at_run_time(graph) ->
     paper_tc = _tc_signal(commands[300:])
     assert escape_swing == pytest.approx(0.255, abs=0.005)
     assert np.ptp(paper_tc) < 1e-6
+
+
+def test_each_command_is_stamped_with_the_tick_it_answers(graph) -> None:
+    """docs/interfaces.md, Timing: the stamp of a joint command is the simulated time of the
+    newest /clock (the tick whose v it answers), whether or not the node runs on sim time;
+    before any /clock, the node's own clock (here wall time)."""
+    import time
+
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    graph.add(CpgNode)  # use_sim_time false: its own clock is the wall clock
+    probe = graph.probe()
+    commands = probe.record(Topics.JOINT_COMMANDS, JointState)
+    probe.publisher(Topics.V, Float32)
+    clock = probe.publisher(Topics.CLOCK, Clock)
+    probe.wait_for_subscribers(Topics.V)
+    probe.wait_for_subscribers(Topics.CLOCK)
+    probe.wait_for_publishers(Topics.JOINT_COMMANDS)
+    before = time.time()
+    send_tick(graph, probe, {Topics.V: 0.0}, commands)
+    assert commands[-1].header.stamp.sec >= int(before)  # no /clock yet: wall time
+    stamps = []
+    for tick in (5, 6, 7):
+        stamp = Time(sec=tick // 14, nanosec=round((tick % 14) / 14 * 1e9))
+        clock.publish(Clock(clock=stamp))
+        send_tick(graph, probe, {Topics.V: 0.5}, commands)
+        stamps.append(stamp)
+    assert [c.header.stamp for c in commands[1:]] == stamps

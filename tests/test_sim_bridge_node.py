@@ -259,3 +259,37 @@ def test_each_protocol_orders_sound_and_infrared_as_documented(graph, protocol: 
         assert not heard.any() and not sound.any() and near.any()
     elif protocol == "other_tone":
         assert sound.any() and not heard.any() and near.any()
+
+
+def test_lockstep_steps_only_on_the_command_stamped_with_the_current_tick(graph) -> None:
+    """docs/interfaces.md, Timing: an unstamped command, one for an earlier tick and one for a
+    tick to come are dropped (not applied, not taken as the answer); the one stamped with the
+    tick lockstep waits for is applied and steps the simulation."""
+    from amos_common.tick_clock import TickClock
+    from amos_sim_bridge.sim_bridge_node import _stamp
+
+    bridge = start_bridge(graph, lockstep_timeout_s=100.0)
+    probe = graph.probe()
+    clock = TickClock(probe)
+    probe.record(Topics.IR7, Float32)  # lockstep starts once its sensors have a listener
+    publisher = probe.publisher(Topics.JOINT_COMMANDS, JointState)
+    probe.wait_for_subscribers(Topics.JOINT_COMMANDS)
+    tr1 = JOINT_NAMES.index("TR1")
+
+    def command(value: float, stamp=None) -> JointState:
+        message = JointState(name=["TR1"], position=[value])
+        if stamp is not None:
+            message.header.stamp = stamp
+        return message
+
+    graph.spin_until(lambda: clock.stamp is not None, 30)  # tick 0 is out
+    publisher.publish(command(0.1, clock.stamp))
+    graph.spin_until(lambda: bridge.sim.tick == 1 and clock.seconds > 0.0, 30)
+    strays = [command(0.4), command(0.4, _stamp(0.0)), command(0.4, _stamp(5.0))]
+    for stray in strays:
+        publisher.publish(stray)
+    graph.spin_until(lambda: bridge.event_totals.get("stray_commands", 0) == len(strays), 30)
+    assert bridge.sim.tick == 1 and bridge.sim.joint_command()[tr1] == 0.1
+    publisher.publish(command(0.2, clock.stamp))
+    graph.spin_until(lambda: bridge.sim.tick == 2, 30)
+    assert bridge.sim.joint_command()[tr1] == 0.2

@@ -41,7 +41,7 @@ def summary(values: Sequence[float]) -> dict[str, Any]:
     }
 
 
-def _descendants(pid: int) -> list[int]:
+def descendants(pid: int) -> list[int]:
     """``pid`` and every process below it (a launcher that does not exec has the node as child)."""
     found, todo = [], [pid]
     while todo:
@@ -57,7 +57,7 @@ def _descendants(pid: int) -> list[int]:
 def peak_rss_mb(pid: int) -> float | None:
     """The largest VmHWM (peak resident memory, MB) of ``pid`` and its descendants."""
     peak = None
-    for current in _descendants(pid):
+    for current in descendants(pid):
         with contextlib.suppress(OSError):
             with open(f"/proc/{current}/status") as handle:
                 for line in handle:

@@ -177,7 +177,9 @@ class SimBridgeNode(Node):
         # odom -> base_link, as a ROS driver publishes it; robot_state_publisher adds the links.
         self._tf_pub = self.create_publisher(TFMessage, Topics.TF, 100) if TFMessage else None
         self._diagnostics = DiagnosticsPublisher(self, self._report, timer=False)
-        self.create_subscription(JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS)
+        self._command_sub = self.create_subscription(
+            JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS
+        )
 
         if self.params["mode"] == "realtime":
             self.create_timer(self._period, self._tick)
@@ -299,19 +301,30 @@ class SimBridgeNode(Node):
             self._tick()
 
     def _graph_ready(self) -> bool:
-        """Lockstep start: every hop of the controller chain has a publisher and a subscriber."""
-        if self.count_publishers(Topics.JOINT_COMMANDS) == 0:
+        """Lockstep start: every hop of the controller chain has a publisher and a subscriber,
+        and every subscriber of the bridge's own sensors and /clock, and every publisher of
+        joint commands, has matched the bridge's endpoints."""
+        known = self.count_publishers(Topics.JOINT_COMMANDS)
+        if known == 0 or self._command_sub.get_publisher_count() < known:
             return False
-        if self.count_subscribers(Topics.IR7) < self.params["lockstep_min_subscribers"]:
+        if not self._matched(self._ir7_pub, Topics.IR7, self.params["lockstep_min_subscribers"]):
             return False
         if not self.params["lockstep_wait_for_controller"]:
             return True
         chain = (Topics.CS, Topics.US, Topics.V)
         return (
-            self.count_subscribers(Topics.AW) > 0
-            and self.count_subscribers(Topics.IR7) > 0
+            self._matched(self._aw_pub, Topics.AW)
+            and self._matched(self._clock_pub, Topics.CLOCK)
             and all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0 for t in chain)
         )
+
+    def _matched(self, publisher: Any, topic: str, at_least: int = 1) -> bool:
+        """``publisher`` is matched to every subscriber of ``topic`` the graph knows, and they
+        are at least ``at_least``. (A bridge made in a process that already knows the graph sees
+        the other endpoints before its new ones are matched to them: a tick published, or a
+        command sent, then would be lost.)"""
+        known = self.count_subscribers(topic)
+        return known >= at_least and publisher.get_subscription_count() >= known
 
     def _tick(self) -> None:
         if self._stopped:
@@ -470,6 +483,11 @@ class SimBridgeNode(Node):
                 f"standing: no joint command for {self.params['command_timeout_s']} s",
             )
         return report
+
+    @property
+    def event_totals(self) -> dict[str, int]:
+        """What the diagnostics count since start (refused and stray commands, timeouts)."""
+        return dict(self._events.total)
 
     def close(self) -> None:
         self.sim.close()

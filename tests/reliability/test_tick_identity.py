@@ -1,0 +1,208 @@
+"""Long-running lockstep: a command that does not answer the current tick, and a learner process
+that stalls, change nothing the run computes (docs/interfaces.md, Timing; docs/soak.md).
+
+The controller runs as processes (as deployed); the bridge and the recorder are spun by this
+test, so that a disturbance happens at an exact tick: the bridge calls a hook just before it
+publishes a tick's sensors, while the controller waits for them.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from amos_bench.common import descendants
+from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
+from amos_common.robot import JOINT_NAMES
+from amos_experiment.node_launch import PACKAGES
+from amos_experiment.recorder_node import RecorderNode
+from amos_experiment.run_experiment import CONTROLLER_TOPICS
+from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
+from amos_testing import Graph, NodeProcess
+from sensor_msgs.msg import JointState
+
+pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
+
+CONTROLLER = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG)
+#: One attack, short: the robot is caught once (rho1 0 -> 0.35).
+SCENARIO = {
+    "scenario.attacks": 1,
+    "scenario.first_attack_at_s": 1.0,
+    "scenario.max_attack_s": 20.0,
+    "scenario.pause_s": 0.5,
+}
+#: Long enough that the bridge waits for a stalled controller instead of stepping on.
+PATIENT_S = 60.0
+STALL_S = 3.0
+TICK_S = 1.0 / TICK_RATE_HZ
+
+
+class HookedBridge(SimBridgeNode):
+    """sim_bridge_node that calls ``before_tick(tick)`` just before publishing each tick."""
+
+    before_tick: Callable[[int], None] = staticmethod(lambda tick: None)
+
+    def _publish_tick(self) -> None:
+        self.before_tick(self.sim.tick)
+        super()._publish_tick()
+
+
+def lockstep_run(
+    log_dir: Path,
+    before_tick: Callable[[int, dict], None] | None = None,
+    between_spins: Callable[[dict], None] | None = None,
+) -> tuple[list[dict[str, float]], dict]:
+    """One lockstep run of SCENARIO; returns the recorder's rows and what the hooks kept in
+    ``state`` (the controller's processes under ``processes``, a matched publisher of joint
+    commands under ``commands``)."""
+    graph = Graph()
+    processes: dict[str, NodeProcess] = {}
+    state: dict = {"processes": processes}
+    try:
+        for executable in CONTROLLER:
+            processes[executable] = NodeProcess(
+                PACKAGES[executable],
+                executable,
+                "-r",
+                f"__ns:={graph.namespace}",
+                "-p",
+                "use_sim_time:=true",
+                log_dir=log_dir,
+            )
+        recorder = graph.add(RecorderNode, use_sim_time=True)
+        probe = graph.probe()
+        state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
+        graph.spin_until(
+            lambda: all(recorder.count_publishers(t) > 0 for t in CONTROLLER_TOPICS), 60
+        )
+        bridge = graph.add(
+            HookedBridge,
+            mode="lockstep",
+            lockstep_min_subscribers=2,
+            lockstep_timeout_s=PATIENT_S,
+            **SCENARIO,
+        )
+        if before_tick is not None:
+            bridge.before_tick = lambda tick: before_tick(tick, state)
+        probe.wait_for_subscribers(Topics.JOINT_COMMANDS, count=2)  # the bridge, the recorder
+
+        def finished() -> bool:
+            if between_spins is not None:
+                between_spins(state)
+            return recorder.finished
+
+        graph.spin_until(finished, timeout_s=240)
+        recorder.table.close_tick()
+        totals = bridge.event_totals
+        state["lockstep_timeouts"] = totals.get("lockstep_timeouts", 0)
+        state["stray_commands"] = totals.get("stray_commands", 0)
+        return recorder.table.rows, state
+    finally:
+        for process in processes.values():
+            process.stop()
+        graph.close()
+
+
+@pytest.fixture(scope="module")
+def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, float]]:
+    rows, state = lockstep_run(tmp_path_factory.mktemp("undisturbed"))
+    assert state["lockstep_timeouts"] == state["stray_commands"] == 0
+    return rows
+
+
+def paired_onset_tick(rows: list[dict[str, float]]) -> int:
+    """The tick at which the US first rises with the CS on (where rho1 learns)."""
+    for index in range(1, len(rows)):
+        if rows[index]["us"] > rows[index - 1]["us"] and rows[index]["cs"] == 1.0:
+            return index
+    raise AssertionError("the run has no paired US onset")
+
+
+def assert_same_run(rows: list[dict[str, float]], reference: list[dict[str, float]]) -> None:
+    """Every value of every row equal (lockstep runs are bit-identical; NaN = not yet heard)."""
+
+    def same(a: float, b: float) -> bool:
+        return a == b or (math.isnan(a) and math.isnan(b))
+
+    assert len(rows) == len(reference)
+    for index, (row, expected) in enumerate(zip(rows, reference)):
+        differing = {k: (row[k], expected[k]) for k in row if not same(row[k], expected[k])}
+        assert not differing, f"tick {index}: {differing}"
+
+
+def test_undisturbed_run_learns_once(undisturbed) -> None:
+    """The reference: caught once, one paired onset, rho1 0.35 (mu) from that tick on."""
+    onset = paired_onset_tick(undisturbed)
+    assert undisturbed[onset - 1]["rho1"] == 0.0
+    assert undisturbed[-1]["rho1"] == pytest.approx(0.35)
+
+
+def test_a_burst_of_stray_commands_mid_run_changes_nothing(undisturbed, tmp_path) -> None:
+    """Unstamped, stale, off-grid and far-future commands, all with a posture of their own,
+    sent just before a tick while the bridge waits for its answer: the bridge applies none and
+    takes none as the answer, and the recorder files none, so every row is the same."""
+    burst_at = paired_onset_tick(undisturbed) - 20
+
+    def burst(tick: int, state: dict) -> None:
+        if tick != burst_at:
+            return
+        now = tick * TICK_S
+        stamps = [None, now - 5 * TICK_S, now - TICK_S, now + 0.5 * TICK_S, now + 1e4]
+        for stamp in stamps * 4:
+            command = JointState(name=list(JOINT_NAMES), position=[0.3] * len(JOINT_NAMES))
+            if stamp is not None:
+                command.header.stamp = _stamp(stamp)
+            state["commands"].publish(command)
+        state["sent"] = len(stamps) * 4
+
+    rows, state = lockstep_run(tmp_path, before_tick=burst)
+    assert state["sent"] == 20
+    assert_same_run(rows, undisturbed)
+    # All of them reached the bridge, and it dropped them; no answer was lost meanwhile.
+    assert state["stray_commands"] == 20 and state["lockstep_timeouts"] == 0
+
+
+def _stopped(pid: int) -> bool:
+    """Every process of the node (its launcher too) is stopped ('T' in /proc/PID/stat)."""
+    for current in descendants(pid):
+        with open(f"/proc/{current}/stat") as handle:
+            if handle.read().rsplit(")", 1)[1].split()[0] not in ("T", "t"):
+                return False
+    return True
+
+
+def test_a_learner_stalled_for_3_s_in_lockstep_learns_the_same(undisturbed, tmp_path) -> None:
+    """SIGSTOP the ico_node process for 3 s of wall time (longer than input_timeout_s, 1 s)
+    just before the tick of the paired US onset, then SIGCONT: the graph waits for it, and the
+    staleness it judges in simulated time sees one tick, not a silence. It learns at that tick
+    as without the pause (rho1 0.35), and every row is the same. Judged on the wall clock, the
+    tick would count as the first after a silence and not be learned from."""
+    onset = paired_onset_tick(undisturbed)
+    pause: dict[str, float] = {}
+
+    def stall(tick: int, state: dict) -> None:
+        if tick != onset or pause:
+            return
+        process = state["processes"][NodeNames.ICO].process
+        process.send_signal(signal.SIGSTOP)
+        # A bounded wait for the kernel to stop it (microseconds), not a guess at a duration.
+        deadline = time.monotonic() + 10.0
+        while not _stopped(process.pid):
+            assert time.monotonic() < deadline, "ico_node did not stop"
+        pause["stopped_at"] = time.monotonic()
+
+    def resume(state: dict) -> None:
+        if pause and "resumed_at" not in pause:
+            if time.monotonic() - pause["stopped_at"] >= STALL_S:
+                state["processes"][NodeNames.ICO].process.send_signal(signal.SIGCONT)
+                pause["resumed_at"] = time.monotonic()
+
+    rows, state = lockstep_run(tmp_path, before_tick=stall, between_spins=resume)
+    assert pause["resumed_at"] - pause["stopped_at"] >= STALL_S
+    assert state["lockstep_timeouts"] == 0  # the bridge waited for the stalled learner
+    assert rows[onset]["rho1"] == pytest.approx(0.35)
+    assert_same_run(rows, undisturbed)
