@@ -220,3 +220,31 @@ def test_the_old_give_up_rule_stalls_learning_below_the_escape_threshold(tmp_pat
     assert second["ended_by"] == "timeout"
     assert second["min_distance_m"] > 0.25  # measured: 0.31 m at the give-up
     assert second["rho1_after"] == pytest.approx(0.45, abs=1e-5)
+
+
+WALL_CLOCK_FIELDS = ("wall_time_s", "realtime_factor")
+
+
+def test_the_composed_controller_gives_the_results_of_the_four_processes(tmp_path: Path) -> None:
+    """``--composed`` (preprocess, ico and cpg in one amos_controller process): the same
+    timeseries.csv, byte for byte, and the same metrics but for the wall-clock fields."""
+    results = {}
+    for composed in (False, True):
+        config = ExperimentConfig(
+            attacks=3,
+            composed=composed,
+            namespace=f"/composed_{composed}_{tmp_path.name}",
+            launcher=(str(ROOT / "scripts" / "ros2run.sh"),),
+        )
+        results[composed] = run(config, tmp_path / str(composed), out=lambda _: None)
+    logs = {k: sorted(p.name for p in (tmp_path / str(k)).glob("*.log")) for k in results}
+    assert logs[True] == ["amos_controller.log", "sim_bridge_node.log"], logs
+    separate, composed = (results[k] for k in (False, True))
+    assert (composed.out_dir / "timeseries.csv").read_bytes() == (
+        separate.out_dir / "timeseries.csv"
+    ).read_bytes()
+    without_wall = [
+        {k: v for k, v in r.metrics.items() if k not in WALL_CLOCK_FIELDS} for r in results.values()
+    ]
+    assert without_wall[0] == without_wall[1]
+    assert_learns_then_escapes(composed.metrics, mu=0.35, caught=2)

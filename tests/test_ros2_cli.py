@@ -26,6 +26,7 @@ EXECUTABLES = {
     "amos_learning": "ico_node",
     "amos_cpg": "cpg_node",
     "amos_sim_bridge": "sim_bridge_node",
+    "amos_bringup": "amos_controller",
 }
 
 
@@ -224,3 +225,85 @@ def test_experiment_sh_with_the_real_ros2_run_stops_its_nodes(
         run.wait(60)
     assert wait_until_gone(_marker(namespace)) == [], run.output()[-3000:]
     assert "Traceback" not in run.output(), run.output()[-3000:]
+
+
+def test_the_composed_controller_is_three_nodes_with_their_names_and_parameters(
+    env, graph, tmp_path
+) -> None:
+    """``ros2 run amos_bringup amos_controller``: preprocess_node, ico_node and cpg_node in one
+    process, with the names, parameters and services of the separate processes; a -p reaches
+    the node that declares it, the package params files reach theirs; Ctrl-C stops all three,
+    storing rho1."""
+    namespace = unique_namespace("amos_cli")
+    installed = ROOT / "amos_ws" / "install" / "amos_learning" / "share" / "amos_learning"
+    ours = tmp_path / "params.yaml"
+    ours.write_text(
+        "/**/cpg_node:\n  ros__parameters:\n    pattern: sideways_left\n"
+        "/**/preprocess_node:\n  ros__parameters:\n    weights.output_threshold: 0.6\n"
+    )
+    weight_file = tmp_path / "rho1.json"
+    command = ["ros2", "run", "amos_bringup", "amos_controller", "--ros-args", "-r"]
+    command += [_marker(namespace), "--params-file", str(installed / "config/amos_learning.yaml")]
+    command += ["--params-file", str(ours), "-p", "mu:=0.5", "-p", f"weight_file:={weight_file}"]
+    with background(command, env, tmp_path / "controller.log") as run:
+        _wait_for_nodes(run, namespace, count=1)
+        controller = f"{namespace}/ico_node"
+        listed = ros2(
+            env,
+            "node",
+            "list",
+            "--no-daemon",
+            retries=20,
+            done=lambda result: controller in result.stdout and "cpg_node" in result.stdout,
+        )
+        names = {line for line in listed.stdout.splitlines() if line.startswith(namespace)}
+        assert names == {f"{namespace}/{n}" for n in ("preprocess_node", "ico_node", "cpg_node")}
+        assert len(_node_processes(namespace)) == 1  # one process
+
+        def value(node: str, name: str) -> str:
+            result = ros2(
+                env, "param", "get", "--no-daemon", f"{namespace}/{node}", name, retries=20
+            )
+            return result.stdout.strip()
+
+        assert value("ico_node", "mu") == "Double value is: 0.5"
+        assert value("ico_node", "rho1_max") == "Double value is: 2.0"  # the installed file
+        assert value("cpg_node", "pattern") == "String value is: sideways_left"
+        assert value("preprocess_node", "weights.output_threshold") == "Double value is: 0.6"
+        reset = ros2(
+            env, "service", "call", f"{controller}/reset", "std_srvs/srv/Trigger", retries=5
+        )
+        assert "success=True" in reset.stdout, reset.stdout + reset.stderr
+        run.signal(signal.SIGINT, group=True)  # Ctrl-C
+        assert run.wait(60) == 0, run.output()[-3000:]
+    assert wait_until_gone(_marker(namespace)) == []
+    assert run.output().count("SIGINT: stopping") == 3, run.output()[-3000:]
+    assert weight_file.is_file()  # the reset stored rho1 = rho1_initial
+
+
+def test_launch_composed_runs_the_controller_in_one_process_beside_the_bridge(
+    env, tmp_path
+) -> None:
+    namespace = unique_namespace("amos_cli")
+    command = ["ros2", "launch", "amos_bringup", "amos.launch.py", "composed:=true"]
+    command += [f"namespace:={namespace[1:]}", "predator:=false"]
+    with background(command, env, tmp_path / "launch.log") as launch:
+        _wait_for_nodes(launch, namespace, count=2)  # amos_controller and sim_bridge_node
+        full_names = [f"{namespace}/{node}" for node in NODES]
+        listed = ros2(
+            env,
+            "node",
+            "list",
+            "--no-daemon",
+            retries=20,
+            done=lambda result: all(name in result.stdout for name in full_names),
+        )
+        assert all(name in listed.stdout for name in full_names), listed.stdout
+        assert len(_node_processes(namespace)) == 2
+        # The composed controller answers: v goes out once per tick.
+        echo = ros2(env, "topic", "echo", "--once", f"{namespace}/learning/v", retries=5)
+        assert echo.returncode == 0 and "data: 0.0" in echo.stdout, echo.stdout + echo.stderr
+        launch.signal(signal.SIGINT)  # Ctrl-C
+        assert launch.wait(60) == 0, launch.output()[-3000:]
+    assert wait_until_gone(_marker(namespace)) == []
+    assert launch.output().count("process has finished cleanly") == 2, launch.output()[-3000:]

@@ -3,10 +3,11 @@
 <package format="3">
   <name>amos_bringup</name>
   <version>0.1.0</version>
-  <description>Bringup of the AMOS node graph: the launch file that starts the four nodes with their params files.</description>
+  <description>Bringup of the AMOS node graph: the launch file that starts the four nodes with their params files, and the composed controller (the three controller nodes in one process).</description>
   <maintainer email="maintainers@amos-ros.org">amos-ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>amos_common</exec_depend>
   <exec_depend>amos_preprocess</exec_depend>
   <exec_depend>amos_learning</exec_depend>
   <exec_depend>amos_cpg</exec_depend>

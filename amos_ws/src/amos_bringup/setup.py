@@ -17,11 +17,10 @@ setup(
     zip_safe=True,
     maintainer="amos-ros maintainers",
     maintainer_email="maintainers@amos-ros.org",
-    description="Bringup of the AMOS node graph: the launch file that starts the four nodes with their params files.",
+    description="Bringup of the AMOS node graph: the launch file that starts the four nodes with their params files, and the composed controller (the three controller nodes in one process).",
     license="Apache-2.0",
     extras_require={"test": ["pytest"]},
     entry_points={
-        # Room for the composed controller (amos_controller) of a later change.
-        "console_scripts": [],
+        "console_scripts": [f"amos_controller = {PACKAGE}.controller:main"],
     },
 )

@@ -1,14 +1,16 @@
 """The AMOS node graph: ros2 launch amos_bringup amos.launch.py [mode:=realtime|lockstep]
-[namespace:=amos] [predator:=true|false] [use_sim_time:=true|false]
+[namespace:=amos] [predator:=true|false] [use_sim_time:=true|false] [composed:=false|true]
 
 Starts preprocess_node, ico_node, cpg_node and sim_bridge_node, each with its package's params
-file (share/<pkg>/config/<pkg>.yaml). The controller nodes take the simulation's /clock when
-use_sim_time is true (the default), so every stamp of the graph is simulated time; the bridge
-is that clock. Ctrl-C stops all four.
+file (share/<pkg>/config/<pkg>.yaml); with composed:=true the three controller nodes run in one
+process (amos_bringup's amos_controller) with the same files. The controller nodes take the
+simulation's /clock when use_sim_time is true (the default), so every stamp of the graph is
+simulated time; the bridge is that clock. Ctrl-C stops them all.
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
@@ -20,20 +22,25 @@ CONTROLLER = (
     ("amos_cpg", "cpg_node"),
 )
 BRIDGE = ("amos_sim_bridge", "sim_bridge_node")
+#: The three controller nodes in one process (composed:=true).
+COMPOSED = ("amos_bringup", "amos_controller")
 
 
 def _params_file(package: str) -> PathJoinSubstitution:
     return PathJoinSubstitution([FindPackageShare(package), "config", f"{package}.yaml"])
 
 
-def _node(package: str, executable: str, parameters: dict) -> Node:
+def _node(
+    package: str, executable: str, parameters: dict, files: tuple[str, ...] = (), **options
+) -> Node:
     return Node(
         package=package,
         executable=executable,
         namespace=LaunchConfiguration("namespace"),
-        parameters=[_params_file(package), parameters],
+        parameters=[*(_params_file(p) for p in files or (package,)), parameters],
         output="screen",
         emulate_tty=True,
+        **options,
     )
 
 
@@ -60,9 +67,21 @@ def generate_launch_description() -> LaunchDescription:
             choices=["true", "false"],
             description="the controller nodes run on the simulation's /clock",
         ),
+        DeclareLaunchArgument(
+            "composed",
+            default_value="false",
+            choices=["true", "false"],
+            description="the three controller nodes in one process (amos_controller)",
+        ),
     ]
     sim_time = {"use_sim_time": LaunchConfiguration("use_sim_time")}
-    nodes = [_node(package, executable, sim_time) for package, executable in CONTROLLER]
+    composed = LaunchConfiguration("composed")
+    nodes = [
+        _node(package, executable, sim_time, condition=UnlessCondition(composed))
+        for package, executable in CONTROLLER
+    ]
+    packages = tuple(package for package, _ in CONTROLLER)
+    nodes.append(_node(*COMPOSED, sim_time, packages, condition=IfCondition(composed)))
     nodes.append(
         _node(
             *BRIDGE,

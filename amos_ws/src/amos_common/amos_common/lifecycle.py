@@ -115,6 +115,12 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
 
     The executor is chosen by $AMOS_EXECUTOR (see :data:`EXECUTOR_ENV`); the signals are
     handled by :class:`StopSignals`; the stop is bounded by :data:`STOP_TIMEOUT_S`."""
+    return run_nodes([node_factory], args)
+
+
+def run_nodes(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process, spun by one executor (a composed
+    deployment): built in order, torn down in reverse order; the ROS arguments apply to each."""
     try:
         kind = executor_kind()
     except ValueError as error:
@@ -122,29 +128,39 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
         return 2
     with StopSignals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = None
+        nodes: list[Node] = []
         executor = None
         exit_code = 0
         try:
-            node = node_factory()
+            for factory in node_factories:
+                nodes.append(factory())
             executor = make_executor(kind=kind)
-            executor.add_node(node)
+            for node in nodes:
+                executor.add_node(node)
             spin_forever(executor, stop_requested=stop.requested)
             if stop.received is not None:
-                node.get_logger().info(f"{signal.Signals(stop.received).name}: stopping")
+                for node in nodes:
+                    node.get_logger().info(f"{signal.Signals(stop.received).name}: stopping")
         except ExternalShutdownException:
             pass  # rclpy.shutdown() called from a callback
         except ValueError as error:
             # Invalid start-up parameters: a clear message, no traceback.
-            logger = node.get_logger() if node is not None else rclpy.logging.get_logger("amos")
-            logger.fatal(str(error))
+            message = str(error)
+            if len(nodes) < len(node_factories):
+                logger = rclpy.logging.get_logger("amos")
+                if len(node_factories) > 1:  # name the one of several that refused
+                    name = getattr(node_factories[len(nodes)], "__name__", "a node")
+                    message = f"{name}: {message}"
+            else:
+                logger = nodes[-1].get_logger()
+            logger.fatal(message)
             exit_code = 2
         finally:
             # The last resort of a stop that hangs (a middleware teardown that never returns):
             # faulthandler's own thread, which needs no GIL, prints every thread's stack and
-            # exits with status 1. Armed once the node stops spinning, whatever the reason.
+            # exits with status 1. Armed once the nodes stop spinning, whatever the reason.
             faulthandler.dump_traceback_later(STOP_TIMEOUT_S, exit=True)
-            tear_down(executor, [node] if node is not None else [])
+            tear_down(executor, nodes)
             faulthandler.cancel_dump_traceback_later()
     return exit_code
 

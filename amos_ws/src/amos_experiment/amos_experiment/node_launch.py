@@ -17,12 +17,16 @@ from ament_index_python.packages import get_package_prefix
 from amos_common import lifecycle
 from amos_common.names import NodeNames
 
+#: The executable of the composed controller: preprocess_node, ico_node and cpg_node in one
+#: process (amos_bringup.controller).
+COMPOSED_CONTROLLER = "amos_controller"
 #: Package of each node executable.
 PACKAGES = {
     NodeNames.PREPROCESS: "amos_preprocess",
     NodeNames.ICO: "amos_learning",
     NodeNames.CPG: "amos_cpg",
     NodeNames.SIM_BRIDGE: "amos_sim_bridge",
+    COMPOSED_CONTROLLER: "amos_bringup",
 }
 #: Seconds a node has to stop after SIGINT before it is killed: beyond the bound a node sets
 #: itself (amos_common.lifecycle.STOP_TIMEOUT_S, after which it exits printing its stacks).

@@ -2,12 +2,13 @@
 
     python -m amos_experiment.run_experiment [--profile escape|paper] [--compare] [--attacks N]
         [--mu X] [--seed S] [--protocol P] [--input-filter F] [--param EXE:NAME=VALUE ...]
-        [--realtime] [--out DIR] [--in-process] [--video]
+        [--realtime] [--out DIR] [--in-process] [--composed] [--video]
         [--world open|arena] [--reactive] [--pattern NAME]
 
 By default the four nodes run as separate processes, started as ``ros2 run`` would start them
 (the package prefix from the ament index, then lib/PKG/EXE), and this process records. With
-``--in-process`` every node is spun in this one process instead.
+``--composed`` the three controller nodes run in one process (amos_bringup's amos_controller)
+beside the bridge's; with ``--in-process`` every node is spun in this one process instead.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 
 from amos_experiment import figure, metrics, node_launch, video
+from amos_experiment.node_launch import COMPOSED_CONTROLLER
 from amos_experiment.recorder_node import RecorderNode
 from amos_experiment.recording import COLUMNS
 
@@ -73,6 +75,8 @@ class ExperimentConfig:
     world: str = DEFAULT_WORLD
     pattern: str = DEFAULT_PATTERN
     reactive: bool = False
+    #: The three controller nodes in one process (amos_controller) instead of three.
+    composed: bool = False
     #: Extra sim_bridge_node parameters, e.g. {"scenario.max_attack_s": 20.0}.
     bridge_parameters: dict[str, Any] = field(default_factory=dict)
     #: Extra ico_node parameters, e.g. {"input_filter": "resonator", "rho1_initial": 0.7}.
@@ -286,6 +290,9 @@ def run(
             nodes = _start_in_process(context, config, parameters, controller)
             for node in nodes:
                 executor.add_node(node)
+        elif config.composed:
+            parameters[COMPOSED_CONTROLLER] = _merged(parameters, controller)
+            processes.update(_start_processes(config, parameters, out_dir, (COMPOSED_CONTROLLER,)))
         else:
             processes.update(_start_processes(config, parameters, out_dir, controller))
         _wait_for_publishers(executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s)
@@ -366,6 +373,18 @@ def _wait_for_publishers(
             missing = [t for t in topics if recorder.count_publishers(t) == 0]
             raise TimeoutError(f"no publisher of {missing} discovered within {timeout_s} s")
         executor.spin_once(timeout_sec=0.05)
+
+
+def _merged(parameters: dict[str, dict[str, Any]], executables: tuple[str, ...]) -> dict:
+    """The parameters of several nodes for one process, where each ``-p`` reaches every node
+    (each takes those it declares): a name given two different values cannot be merged."""
+    merged: dict[str, Any] = {}
+    for executable in executables:
+        for name, value in parameters[executable].items():
+            if name in merged and merged[name] != value:
+                raise ValueError(f"{name} differs between the composed nodes ({executables})")
+            merged[name] = value
+    return merged
 
 
 def _start_in_process(
@@ -492,6 +511,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="default results/<timestamp>/")
     parser.add_argument("--in-process", action="store_true", help="spin all nodes in one process")
     parser.add_argument(
+        "--composed",
+        action="store_true",
+        help="the three controller nodes in one process (ros2 run amos_bringup amos_controller)",
+    )
+    parser.add_argument(
         "--video", action="store_true", help="also render video.mp4 of the run (CPU renderer)"
     )
     parser.add_argument(
@@ -543,6 +567,7 @@ def main(argv: list[str] | None = None) -> int:
         world=options.world,
         pattern=options.pattern,
         reactive=options.reactive,
+        composed=options.composed,
         launcher=tuple(options.launcher.split()),
         launchers={
             exe: tuple(command.split())
