@@ -11,4 +11,7 @@
     rho1_initial: 0.0  # rho1 at first start and after ~/reset (at most rho1_max)
     learning_enabled: true  # whether rho1 may change
     input_timeout_s: 1.0  # a tick after a longer silence of cs/us is not learned from (stale input); in simulated time (/clock) wherever a simulation publishes it, else in wall time [s]
+    input_filter: 'none'  # none: the inputs as they come (one paired US onset adds mu); resonator: both inputs through ICO's resonator first, so the change depends on the CS-US interval
+    filter_hz: 0.5  # resonance frequency f of the resonator (input_filter resonator), at the 14 Hz tick [Hz]
+    filter_q: 0.6  # quality factor Q of the resonator; must exceed 0.5
     weight_file: ''  # file where rho1 is stored and restored; empty = not stored (read-only)
