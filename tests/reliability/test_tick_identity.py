@@ -20,7 +20,6 @@ from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.robot import JOINT_NAMES
 from amos_experiment.node_launch import PACKAGES
 from amos_experiment.recorder_node import RecorderNode
-from amos_experiment.run_experiment import CONTROLLER_TOPICS
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
 from amos_testing import Graph, NodeProcess
 from sensor_msgs.msg import JointState
@@ -63,6 +62,20 @@ def lockstep_run(
     processes: dict[str, NodeProcess] = {}
     state: dict = {"processes": processes}
     try:
+        # The bridge and the recorder first, the controller processes after them: as deployed,
+        # where the bridge's process is new to the graph. (Made later in this process, which
+        # already knows the controller, the bridge would match the controller's readers before
+        # they have matched its writers, and tick 0 could be lost.)
+        recorder = graph.add(RecorderNode, use_sim_time=True)
+        probe = graph.probe()
+        state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
+        bridge = graph.add(
+            HookedBridge,
+            mode="lockstep",
+            lockstep_min_subscribers=2,
+            lockstep_timeout_s=PATIENT_S,
+            **SCENARIO,
+        )
         for executable in CONTROLLER:
             processes[executable] = NodeProcess(
                 PACKAGES[executable],
@@ -73,19 +86,6 @@ def lockstep_run(
                 "use_sim_time:=true",
                 log_dir=log_dir,
             )
-        recorder = graph.add(RecorderNode, use_sim_time=True)
-        probe = graph.probe()
-        state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
-        graph.spin_until(
-            lambda: all(recorder.count_publishers(t) > 0 for t in CONTROLLER_TOPICS), 60
-        )
-        bridge = graph.add(
-            HookedBridge,
-            mode="lockstep",
-            lockstep_min_subscribers=2,
-            lockstep_timeout_s=PATIENT_S,
-            **SCENARIO,
-        )
         if before_tick is not None:
             bridge.before_tick = lambda tick: before_tick(tick, state)
         probe.wait_for_subscribers(Topics.JOINT_COMMANDS, count=2)  # the bridge, the recorder
@@ -110,7 +110,7 @@ def lockstep_run(
 @pytest.fixture(scope="module")
 def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, float]]:
     rows, state = lockstep_run(tmp_path_factory.mktemp("undisturbed"))
-    assert state["lockstep_timeouts"] == state["stray_commands"] == 0
+    assert (state["lockstep_timeouts"], state["stray_commands"]) == (0, 0)
     return rows
 
 

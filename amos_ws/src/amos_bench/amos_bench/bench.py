@@ -13,7 +13,11 @@ A benchmark, not a test: it reports and exits 0 whatever the figures are (docs/p
    on an idle machine and with a CPU burner on the other core;
 3. lockstep: real-time factor of the simulation alone, the graph in one process and the nodes
    as processes (the default 6-attack experiment, whose wall time is reported too);
-4. memory: peak resident memory (VmHWM) of every node process of the runs above.
+4. memory: peak resident memory (VmHWM) of every node process of the runs above;
+5. cpu: the CPU time of each node process at 14 Hz realtime (the whole graph, the predator
+   scenario repeating), with the nodes as separate processes and with the controller composed
+   in one process (amos_bringup's amos_controller); the composed controller's latency and
+   memory come from the latency section.
 """
 
 from __future__ import annotations
@@ -34,11 +38,12 @@ from typing import Any
 import numpy as np
 from amos_common.lifecycle import EXECUTORS, executor_kind
 from amos_common.names import NodeNames
+from amos_experiment.node_launch import COMPOSED_CONTROLLER
 
-from amos_bench import latency, lockstep, reference, tick
+from amos_bench import latency, lockstep, reference, soak, tick
 from amos_bench.common import MemoryLog
 
-SECTIONS = ("latency", "tick", "lockstep")
+SECTIONS = ("latency", "tick", "lockstep", "cpu")
 NODES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
 
 
@@ -49,10 +54,13 @@ class Durations:
     sim_ticks: int = 1000
     attacks: int = 6
     lockstep_repeats: int = 3
+    cpu_s: float = 60.0
 
 
 FULL = Durations()
-QUICK = Durations(latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1, lockstep_repeats=1)
+QUICK = Durations(
+    latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1, lockstep_repeats=1, cpu_s=8.0
+)
 
 #: (figure, JSON key path, comparison, target, relative to): with a last element, the target is
 #: that multiple of another figure (0.7 x rtf.sim_only). No comparison: reported, no target.
@@ -61,6 +69,8 @@ TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
     ("latency, processes, p99", "latency_ms.processes.p99", "<=", 6.0, None),
     ("latency, one process, median", "latency_ms.one_process.p50", "<=", 1.5, None),
     ("latency, one process, p99", "latency_ms.one_process.p99", "", 0.0, None),
+    ("latency, composed controller, median", "latency_ms.composed.p50", "<=", 1.5, None),
+    ("latency, composed controller, p99", "latency_ms.composed.p99", "", 0.0, None),
     ("latency floor, 3 relays, median", "latency_ms.transport_floor_processes.p50", "", 0.0, None),
     ("realtime tick, period std", "tick.std_ms", "<=", 0.5, None),
     ("realtime tick, worst lateness", "tick.worst_late_ms", "<=", 10.0, None),
@@ -75,6 +85,14 @@ TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
     ("lockstep RTF, nodes as processes", "rtf.graph_processes", ">=", 0.5, "rtf.sim_only"),
     ("default experiment, wall time (s)", "experiment_wall_s", "<", 30.0, None),
     *((f"peak RSS, {node} (MB)", f"rss_mb.{node}", "<=", 120.0, None) for node in NODES),
+    ("peak RSS, composed controller (MB)", "rss_mb.composed", "<=", 100.0, None),
+    *(
+        (f"CPU at 14 Hz, {node} (% of a core)", f"cpu_percent.{node}", "", 0.0, None)
+        for node in NODES
+    ),
+    ("CPU at 14 Hz, the 3 controller processes", "cpu_percent.controller_processes", "", 0.0, None),
+    ("CPU at 14 Hz, composed controller", "cpu_percent.composed", "<=", 3.0, None),
+    ("CPU at 14 Hz, bridge beside it", "cpu_percent.composed_bridge", "", 0.0, None),
     ("machine: busy loop, longest gap (ms)", "machine.busy_loop.longest_gap_ms", "", 0.0, None),
     ("machine: busy loop, time lost (%)", "machine.busy_loop.time_lost_percent", "", 0.0, None),
 )
@@ -175,9 +193,19 @@ def run_sections(
         floor_s = min(durations.latency_s, 30.0)
         say(f"[{kind}] latency floor: three relay processes, {floor_s:g} s at 14 Hz")
         floor = latency.transport_floor(floor_s, scratch / f"floor-{kind}", kind)
+        say(f"[{kind}] latency, composed controller, {durations.latency_s:g} s at 14 Hz")
+        composed = latency.processes(
+            durations.latency_s,
+            launcher,
+            scratch / f"latency-composed-{kind}",
+            memory,
+            kind,
+            executables=(COMPOSED_CONTROLLER,),
+        )
         summary["latency_ms"] = {
             "processes": processes,
             "one_process": one,
+            "composed": composed,
             "transport_floor_processes": floor,
         }
     if "tick" in sections:
@@ -235,7 +263,46 @@ def run_sections(
         summary["ms_per_tick"] = {label: median(label, "ms_per_tick") for label in runs}
         summary["experiment_wall_s"] = median("processes", "run_wall_s")
         summary["lockstep"] = runs
+    if "cpu" in sections:
+        summary.update(cpu_figures(durations.cpu_s, kind, launcher, scratch, memory))
     return summary
+
+
+def cpu_figures(
+    seconds: float, kind: str, launcher: list[str], scratch: Path, memory: MemoryLog
+) -> dict[str, Any]:
+    """``cpu_percent.<node>`` with the nodes as processes, ``cpu_percent.composed`` (and the
+    bridge beside it) with the controller in one process: the realtime soak's window."""
+    runs = {}
+    for label, composed in (("processes", False), ("composed", True)):
+        say(f"[{kind}] CPU at 14 Hz realtime, {label}, {seconds:g} s")
+        runs[label] = soak.soak(
+            "realtime",
+            launcher=launcher,
+            log_dir=scratch / f"cpu-{label}-{kind}",
+            minutes=seconds / 60.0,
+            composed=composed,
+            memory=memory,
+            out=lambda _: None,
+        )
+
+    def cpu(label: str, node: str) -> float | None:
+        return runs[label]["nodes"].get(node, {}).get("cpu_percent")
+
+    separate = {node: cpu("processes", node) for node in NODES}
+    controller = [separate[node] for node in NODES[:-1]]
+    return {
+        "cpu_percent": {
+            **separate,
+            "controller_processes": None if None in controller else round(sum(controller), 2),
+            "composed": cpu("composed", COMPOSED_CONTROLLER),
+            "composed_bridge": cpu("composed", NodeNames.SIM_BRIDGE),
+        },
+        "cpu": {
+            label: {key: run.get(key) for key in ("window_s", "nodes", "ticks", "answers")}
+            for label, run in runs.items()
+        },
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -283,7 +350,11 @@ def main(argv: list[str] | None = None) -> int:
         for current in kinds:
             memory = MemoryLog()
             figures = run_sections(sections, durations, current, launcher, Path(scratch), memory)
-            figures["rss_mb"] = dict(sorted(memory.peaks.items()))
+            peaks = {
+                "composed" if name == COMPOSED_CONTROLLER else name: value
+                for name, value in memory.peaks.items()
+            }
+            figures["rss_mb"] = dict(sorted(peaks.items()))
             by_executor[current] = figures
     summary.update(by_executor[kind])
     if options.compare_executors:

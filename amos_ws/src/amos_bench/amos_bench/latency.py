@@ -163,8 +163,10 @@ def processes(
     log_dir: Path,
     memory: MemoryLog,
     executor_kind: str,
+    executables: Sequence[str] = CONTROLLER,
 ) -> dict[str, Any]:
-    """The three nodes as separate processes; the probe in this process."""
+    """The three nodes as separate processes (or, with ``executables`` the composed
+    controller, in one process of their own); the probe in this process."""
     namespace = private_namespace("latency_proc")
     context = Context()
     rclpy.init(context=context)
@@ -173,7 +175,7 @@ def processes(
     executor.add_node(probe)
     env = {"AMOS_EXECUTOR": executor_kind}
     try:
-        with common.node_processes(launcher, namespace, CONTROLLER, log_dir, env=env) as running:
+        with common.node_processes(launcher, namespace, executables, log_dir, env=env) as running:
 
             def check() -> None:
                 common.check_alive(running, log_dir)

@@ -42,6 +42,21 @@ def ros_value(value: Any) -> str:
     return repr(value)
 
 
+def merged_parameters(
+    parameters: dict[str, dict[str, Any]], executables: Sequence[str]
+) -> dict[str, Any]:
+    """The parameters of several nodes for one process (the composed controller), where each
+    ``-p`` reaches every node and each takes those it declares: a name given two different
+    values cannot be merged (ValueError)."""
+    merged: dict[str, Any] = {}
+    for executable in executables:
+        for name, value in parameters.get(executable, {}).items():
+            if name in merged and merged[name] != value:
+                raise ValueError(f"{name} differs between the composed nodes ({executables})")
+            merged[name] = value
+    return merged
+
+
 def node_command(
     launcher: Sequence[str], executable: str, namespace: str, parameters: dict[str, Any]
 ) -> list[str]:

@@ -175,10 +175,11 @@ class RecorderNode(Node):
         if out_dir:
             self._bag = self._open_bag(Path(out_dir) / BAG_FOLDER)
         self._full_names = {topic: self.resolve_topic_name(topic) for topic in RECORDED_TOPICS}
+        self._recorded_subscriptions: dict[str, Any] = {}
         for topic, (message_type, qos) in RECORDED_TOPICS.items():
             if self._bag is not None:
                 self._bag.add_topic(self._full_names[topic], type_name(message_type), qos)
-            self.create_subscription(
+            self._recorded_subscriptions[topic] = self.create_subscription(
                 message_type,
                 topic,
                 lambda data, t=topic, k=message_type: self._on_message(t, k, data),
@@ -229,7 +230,8 @@ class RecorderNode(Node):
         elif topic == Topics.ODOM:
             pose = _cdr_odom_pose(data)
             self._on_odom(*pose)
-            self._poses.append((_cdr_header_stamp_ns(data) or stamp, pose[1:8]))
+            if self._bag is not None:  # for /tf at close; without a bag it would only grow
+                self._poses.append((_cdr_header_stamp_ns(data) or stamp, pose[1:8]))
         elif topic == Topics.JOINT_STATES and self._bag is not None:
             self._joint_states.append((_cdr_header_stamp_ns(data) or stamp, bytes(data)))
         elif topic == Topics.SCENARIO:
@@ -250,6 +252,17 @@ class RecorderNode(Node):
             speed = ((x - x0) * math.cos(yaw) + (y - y0) * math.sin(yaw)) / (t - t0)
         self._last_pose = (x, y, t)
         self.table.update(forward_speed=speed, x=x, y=y)
+
+    def hears(self, topics: tuple[str, ...]) -> bool:
+        """Each of ``topics`` has a publisher, and every publisher the graph knows of has been
+        matched by this recorder's subscription: its first message will be recorded. (Knowing
+        of a publisher is not enough: until the subscription has matched it, a best-effort
+        message from it is dropped, and a tick's row loses it.)"""
+        for topic in topics:
+            known = self.count_publishers(topic)
+            if known == 0 or self._recorded_subscriptions[topic].get_publisher_count() < known:
+                return False
+        return True
 
     @property
     def finished(self) -> bool:

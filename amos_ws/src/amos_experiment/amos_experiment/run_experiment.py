@@ -50,7 +50,7 @@ from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 
 from amos_experiment import figure, metrics, node_launch, video
-from amos_experiment.node_launch import COMPOSED_CONTROLLER
+from amos_experiment.node_launch import COMPOSED_CONTROLLER, merged_parameters
 from amos_experiment.recorder_node import RecorderNode
 from amos_experiment.recording import COLUMNS
 
@@ -177,6 +177,8 @@ class Supervisor:
 
     def restart(self, executable: str) -> None:
         parameters = self._config.node_parameters(self._out_dir)
+        if executable == COMPOSED_CONTROLLER:
+            parameters[executable] = merged_parameters(parameters, EXECUTABLES[:-1])
         self.processes.update(
             _start_processes(self._config, parameters, self._out_dir, (executable,), append=True)
         )
@@ -291,7 +293,7 @@ def run(
             for node in nodes:
                 executor.add_node(node)
         elif config.composed:
-            parameters[COMPOSED_CONTROLLER] = _merged(parameters, controller)
+            parameters[COMPOSED_CONTROLLER] = merged_parameters(parameters, controller)
             processes.update(_start_processes(config, parameters, out_dir, (COMPOSED_CONTROLLER,)))
         else:
             processes.update(_start_processes(config, parameters, out_dir, controller))
@@ -368,23 +370,11 @@ def _wait_for_publishers(
     timeout_s: float,
 ) -> None:
     deadline = time.monotonic() + timeout_s
-    while not all(recorder.count_publishers(topic) > 0 for topic in topics):
+    while not recorder.hears(topics):
         if time.monotonic() > deadline:
-            missing = [t for t in topics if recorder.count_publishers(t) == 0]
-            raise TimeoutError(f"no publisher of {missing} discovered within {timeout_s} s")
+            missing = [t for t in topics if not recorder.hears((t,))]
+            raise TimeoutError(f"no publisher of {missing} matched within {timeout_s} s")
         executor.spin_once(timeout_sec=0.05)
-
-
-def _merged(parameters: dict[str, dict[str, Any]], executables: tuple[str, ...]) -> dict:
-    """The parameters of several nodes for one process, where each ``-p`` reaches every node
-    (each takes those it declares): a name given two different values cannot be merged."""
-    merged: dict[str, Any] = {}
-    for executable in executables:
-        for name, value in parameters[executable].items():
-            if name in merged and merged[name] != value:
-                raise ValueError(f"{name} differs between the composed nodes ({executables})")
-            merged[name] = value
-    return merged
 
 
 def _start_in_process(
