@@ -20,6 +20,7 @@ from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.robot import JOINT_NAMES
 from amos_experiment.node_launch import PACKAGES
 from amos_experiment.recorder_node import RecorderNode
+from amos_experiment.run_experiment import CONTROLLER_TOPICS
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
 from amos_testing import Graph, NodeProcess
 from sensor_msgs.msg import JointState
@@ -41,9 +42,14 @@ TICK_S = 1.0 / TICK_RATE_HZ
 
 
 class HookedBridge(SimBridgeNode):
-    """sim_bridge_node that calls ``before_tick(tick)`` just before publishing each tick."""
+    """sim_bridge_node that calls ``before_tick(tick)`` just before publishing each tick, and
+    does not start while ``held``."""
 
     before_tick: Callable[[int], None] = staticmethod(lambda tick: None)
+    held = True
+
+    def _graph_ready(self) -> bool:
+        return not self.held and super()._graph_ready()
 
     def _publish_tick(self) -> None:
         self.before_tick(self.sim.tick)
@@ -62,10 +68,6 @@ def lockstep_run(
     processes: dict[str, NodeProcess] = {}
     state: dict = {"processes": processes}
     try:
-        # The bridge and the recorder first, the controller processes after them: as deployed,
-        # where the bridge's process is new to the graph. (Made later in this process, which
-        # already knows the controller, the bridge would match the controller's readers before
-        # they have matched its writers, and tick 0 could be lost.)
         recorder = graph.add(RecorderNode, use_sim_time=True)
         probe = graph.probe()
         state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
@@ -89,6 +91,9 @@ def lockstep_run(
         if before_tick is not None:
             bridge.before_tick = lambda tick: before_tick(tick, state)
         probe.wait_for_subscribers(Topics.JOINT_COMMANDS, count=2)  # the bridge, the recorder
+        graph.spin_until(lambda: recorder.hears(CONTROLLER_TOPICS), 60)
+        answer_from_every_controller_node(graph, probe)
+        bridge.held = False
 
         def finished() -> bool:
             if between_spins is not None:
@@ -105,6 +110,24 @@ def lockstep_run(
         for process in processes.values():
             process.stop()
         graph.close()
+
+
+def answer_from_every_controller_node(graph: Graph, probe) -> None:
+    """Call each controller node's list_parameters from a client made after the bridge. The
+    bridge's own check sees only its side of the matching: a controller reader that has not yet
+    matched the bridge's writer drops tick 0, and the bridge waits in vain. A node announces its
+    endpoints in order on reliable discovery streams, so a node that answers a client made after
+    the bridge has taken in the bridge's endpoints too, both ways."""
+    from rcl_interfaces.srv import ListParameters
+
+    for executable in CONTROLLER:
+        client = probe.create_client(
+            ListParameters, f"{graph.namespace}/{executable}/list_parameters"
+        )
+        graph.spin_until(lambda c=client: c.service_is_ready(), 60)
+        future = client.call_async(ListParameters.Request())
+        graph.spin_until(future.done, 60)
+        assert future.result() is not None, executable
 
 
 @pytest.fixture(scope="module")

@@ -64,7 +64,9 @@ def test_invalid_filters_are_refused_with_a_reason(kind: str, f: float, q: float
 
 @given(st.lists(st.tuples(st.sampled_from([0.0, 1.0]), st.sampled_from([0.0, 1.0])), max_size=60))
 def test_input_filter_none_is_the_unfiltered_rule(ticks: list[tuple[float, float]]) -> None:
-    learner = IcoLearner(mu=MU)
+    # The paper's rule without the ceiling (rho1_max, tested in test_ico.py): up to 30 paired
+    # onsets here would pass the default 2.0.
+    learner = IcoLearner(mu=MU, rho1_max=math.inf)
     learner.set_input_filter("none")
     rho1, previous = 0.0, 0.0
     for u0, u1 in ticks:
