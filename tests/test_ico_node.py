@@ -32,14 +32,20 @@ def settle(graph, out) -> None:
     graph.spin_until(lambda: len(out[Topics.RHO1]) >= len(out[Topics.V]) + 1)
 
 
+def rho1_after_paired_attacks(graph, probe, out, attacks: int) -> list[float]:
+    """rho1 as published after each of ``attacks`` paired attacks."""
+    rho1_after = []
+    for _ in range(attacks):
+        paired_attack(graph, probe, out)
+        rho1_after.append(out[Topics.RHO1][-1].data)
+    return rho1_after
+
+
 def test_three_paired_attacks_raise_rho1_by_mu_each(graph, tmp_path: Path) -> None:
     graph.add(IcoNode, weight_file=str(tmp_path / "rho1.json"))
     probe = graph.probe()
     out = ico_outputs(graph, probe)
-    rho1_after = []
-    for _ in range(3):
-        paired_attack(graph, probe, out)
-        rho1_after.append(out[Topics.RHO1][-1].data)
+    rho1_after = rho1_after_paired_attacks(graph, probe, out, 3)
     assert rho1_after == pytest.approx([0.35, 0.70, 1.05], abs=1e-6)
     # CS alone after learning drives v = rho1 (fast walking); CS and US together v = 1 + rho1.
     v = send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V]).data
@@ -193,10 +199,7 @@ def test_rho1_stops_at_rho1_max_and_v_stays_within_what_cpg_node_accepts(graph) 
     graph.add(IcoNode, rho1_max=0.7)
     probe = graph.probe()
     out = ico_outputs(graph, probe)
-    rho1_after = []
-    for _ in range(4):
-        paired_attack(graph, probe, out)
-        rho1_after.append(out[Topics.RHO1][-1].data)
+    rho1_after = rho1_after_paired_attacks(graph, probe, out, 4)
     assert rho1_after == pytest.approx([0.35, 0.70, 0.70, 0.70], abs=1e-6)
     assert send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V]).data == (
         pytest.approx(0.7, abs=1e-6)

@@ -79,6 +79,18 @@ def _node_processes(namespace: str) -> list[int]:
     return pids
 
 
+def list_until_all(env, full_names: list[str]):
+    """``ros2 node list`` until every one of ``full_names`` is in it (or the retries run out)."""
+    return ros2(
+        env,
+        "node",
+        "list",
+        "--no-daemon",
+        retries=20,
+        done=lambda result: all(name in result.stdout for name in full_names),
+    )
+
+
 def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp_path) -> None:
     namespace = unique_namespace("amos_cli")
     # Without the predator rho1 stays 0 (nothing to learn from), whatever the timing.
@@ -94,14 +106,7 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         _wait_for_nodes(launch, namespace)
 
         full_names = [f"{namespace}/{node}" for node in NODES]
-        listed = ros2(
-            env,
-            "node",
-            "list",
-            "--no-daemon",
-            retries=20,
-            done=lambda result: all(name in result.stdout for name in full_names),
-        )
+        listed = list_until_all(env, full_names)
         for node in NODES:
             assert f"{namespace}/{node}" in listed.stdout, listed.stdout
 
@@ -290,14 +295,7 @@ def test_launch_composed_runs_the_controller_in_one_process_beside_the_bridge(
     with background(command, env, tmp_path / "launch.log") as launch:
         _wait_for_nodes(launch, namespace, count=2)  # amos_controller and sim_bridge_node
         full_names = [f"{namespace}/{node}" for node in NODES]
-        listed = ros2(
-            env,
-            "node",
-            "list",
-            "--no-daemon",
-            retries=20,
-            done=lambda result: all(name in result.stdout for name in full_names),
-        )
+        listed = list_until_all(env, full_names)
         assert all(name in listed.stdout for name in full_names), listed.stdout
         assert len(_node_processes(namespace)) == 2
         # The composed controller answers: v goes out once per tick.
