@@ -159,14 +159,14 @@ def test_a_short_soak_learns_escapes_and_reports_every_node(tmp_path: Path) -> N
     for figures in realtime["nodes"].values():
         assert figures["samples"] >= 2 and figures["cpu_percent"] > 0.0
         assert 20.0 < figures["rss_mb_start"] < 1000.0
-    assert realtime["answers"]["answered"] > 0
+    assert realtime["answers"]["answered"] > 0 and realtime["answers"]["unanswered"] == 0
     assert realtime["ticks"]["ticks"] > 0
     lockstep, ceiling = runs["lockstep"], runs["ceiling"]
     assert lockstep["attacks"]["attacks"] == 4
     assert lockstep["attacks"]["attacks_to_learn"] == 3
     assert lockstep["attacks"]["every_later_attack_escaped"] is True
     assert lockstep["attacks"]["ticks_missing"] == 0
-    assert [p["attacks"] for p in lockstep["memory"]["points"]] == [1]
+    assert [p["attacks"] for p in lockstep["memory"]["points"]] == [1, 4]  # first, and the end
     assert ceiling["attacks"]["attacks_to_learn"] == 1
     assert ceiling["attacks"]["every_later_attack_escaped"] is True
     assert ceiling["attacks"]["us_onsets_total"] == 0

@@ -114,12 +114,7 @@ class AttackLedger:
         done = self.attacks[-1]["index"] if self.attacks else 0
         if not math.isfinite(current) or current <= done + 1:
             return []
-        columns = {name: [row[name] for row in rows] for name in rows[0]}
-        ended = [
-            attack
-            for attack in metrics.attack_metrics(columns, self.escape_speed_m_s)
-            if done < attack["index"] < current
-        ]
+        ended = [attack for attack in self._measure(rows) if done < attack["index"] < current]
         self.attacks += ended
         first_open = next(i for i, row in enumerate(rows) if row["attack"] == current)
         # Kept before it: the row it starts from (the US and rho1 before it) and the span the
@@ -130,6 +125,10 @@ class AttackLedger:
         self._counted = len(rows)
         return ended
 
+    def _measure(self, rows: list[dict[str, float]]) -> list[dict[str, Any]]:
+        columns = {name: [row[name] for row in rows] for name in rows[0]}
+        return metrics.attack_metrics(columns, self.escape_speed_m_s)
+
     def close(self, rows: list[dict[str, float]]) -> None:
         """Measure what is left in ``rows`` once the run has finished (the last attack has no
         successor to close it)."""
@@ -137,10 +136,7 @@ class AttackLedger:
         if not rows:
             return
         done = self.attacks[-1]["index"] if self.attacks else 0
-        columns = {name: [row[name] for row in rows] for name in rows[0]}
-        self.attacks += [
-            a for a in metrics.attack_metrics(columns, self.escape_speed_m_s) if a["index"] > done
-        ]
+        self.attacks += [a for a in self._measure(rows) if a["index"] > done]
 
     def summary(self) -> dict[str, Any]:
         """Attacks, the first escaped on the sound alone, and whether every later one was."""
@@ -193,6 +189,8 @@ class AnswerProbe(Node):
         #: Every node heard from on /diagnostics (an empty events_total then means no event).
         self.reporting: set[str] = set()
         self._clock_at: dict[float, float] = {}
+        self._early: dict[float, float] = {}  # answers that came before their tick's /clock
+        self.answered_before_its_clock = 0
         self._newest = -math.inf
         self.create_subscription(Clock, Topics.CLOCK, self._on_clock, TICK_QOS)
         self.create_subscription(JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS)
@@ -202,9 +200,14 @@ class AnswerProbe(Node):
 
     def _on_clock(self, message: Clock) -> None:
         t = _seconds(message.clock)
-        self._clock_at[t] = time.monotonic()
         self._newest = max(self._newest, t)
         self.ticks += 1
+        if self._early.pop(t, None) is not None:
+            # Its answer came first (two writers, two paths: their order is not kept).
+            self.answered += 1
+            self.answered_before_its_clock += 1
+            return
+        self._clock_at[t] = time.monotonic()
         if len(self._clock_at) > 4 * TICK_RATE_HZ:  # answers older than a few ticks are strays
             del self._clock_at[min(self._clock_at)]
 
@@ -212,6 +215,10 @@ class AnswerProbe(Node):
         t = _seconds(message.header.stamp)
         sent = self._clock_at.pop(t, None)
         if sent is None:
+            if t > self._newest:  # before its tick's /clock reached this process
+                self._early[t] = time.monotonic()
+                if len(self._early) > 4 * TICK_RATE_HZ:
+                    del self._early[min(self._early)]
             return
         self.latencies_ms.append((time.monotonic() - sent) * 1000.0)
         self.answered += 1
@@ -230,16 +237,23 @@ class AnswerProbe(Node):
                 self.events_total[status.name] = totals
 
     def reset(self) -> None:
+        """Start the window: only ticks whose /clock comes from now on are counted."""
         self.latencies_ms.clear()
-        self.ticks = self.answered = self.late = 0
+        self._clock_at.clear()
+        self._early.clear()
+        self.ticks = self.answered = self.late = self.answered_before_its_clock = 0
 
     def answers(self) -> dict[str, Any]:
+        # The window's last tick may still be on its way when the window closes: not missing.
+        pending = 1 if self._newest in self._clock_at else 0
         return {
             "latency_ms": common.summary(self.latencies_ms),
             "ticks": self.ticks,
             "answered": self.answered,
-            "unanswered": self.ticks - self.answered,
+            "unanswered": self.ticks - self.answered - pending,
+            "pending_at_the_end": pending,
             "answered_after_the_next_tick": self.late,
+            "answered_before_its_clock": self.answered_before_its_clock,
             "measured": "tick's /clock to the joint command stamped with it, as received here",
         }
 
@@ -362,13 +376,15 @@ def soak(
                 if (realtime and now >= end) or (not realtime and recorder.finished):
                     break
             if realtime:
-                usage.sample(running)
+                if time.monotonic() - usage.last_sample_s > 1.0:  # not twice at one moment
+                    usage.sample(running)
                 window.append(time.monotonic())
             wall = time.monotonic() - first_tick
             if realtime:  # the attack in progress is cut short: not measured
                 ledger.harvest(recorder.table.rows)
             else:
                 ledger.close(recorder.table.rows)
+                memory_points.append(_memory_point(len(ledger.attacks), wall, running))
     finally:
         tear_down(executor, [probe, recorder], context)
     result: dict[str, Any] = {
@@ -493,20 +509,23 @@ def draw(report: dict[str, Any], path: Path) -> None:
     for node, figures in realtime.get("nodes", {}).items():
         series = np.asarray(figures.get("series") or [[0.0, 0.0, 0.0]], dtype=float)
         minutes = series[:, 0] / 60.0
-        axes[0].plot(minutes, series[:, 2], label=node)
+        start = figures.get("rss_mb_start", series[0, 2])
+        axes[0].plot(minutes, series[:, 2] - start, label=f"{node} (from {start:.0f} MB)")
         axes[1].plot(minutes, series[:, 1], label=node)
-    axes[0].set(xlabel="realtime soak (min)", ylabel="resident memory (MB)")
+    axes[0].set(xlabel="realtime soak (min)", ylabel="resident memory growth (MB)")
     axes[1].set(xlabel="realtime soak (min)", ylabel=f"CPU (% of a core per {SAMPLE_EVERY_S:g} s)")
-    axes[1].set_yscale("symlog", linthresh=1.0)
+    axes[1].set_yscale("log")
+    axes[1].set_yticks([1, 2, 5, 10, 20], labels=["1", "2", "5", "10", "20"])
     lockstep = runs.get("lockstep", {})
     points = lockstep.get("memory", {}).get("points", [])
     for node in sorted({name for point in points for name in point["rss_mb"]}):
         pairs = [(p["attacks"], p["rss_mb"][node]) for p in points if node in p["rss_mb"]]
-        axes[2].plot(*zip(*pairs), marker="o", markersize=3, label=node)
+        attacks, rss = zip(*pairs)
+        axes[2].plot(attacks, np.asarray(rss) - rss[0], marker="o", markersize=3, label=node)
     escaped = lockstep.get("attacks", {})
     axes[2].set(
         xlabel="lockstep soak (attacks)",
-        ylabel="resident memory (MB)",
+        ylabel="resident memory growth (MB)",
         title=f"learned at attack {escaped.get('attacks_to_learn')}; every later one escaped: "
         f"{escaped.get('every_later_attack_escaped')}",
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import math
 import os
 import subprocess
 import time
@@ -80,6 +81,12 @@ class UsageLog:
             cpu, rss = cpu_seconds(process.pid), resident_mb(process.pid)
             if cpu is not None and rss is not None:
                 self.samples.setdefault(name, []).append(Sample(now, cpu, rss))
+
+    @property
+    def last_sample_s(self) -> float:
+        """When the newest sample of any process was taken (-inf before the first)."""
+        times = [runs[-1].wall_s for runs in self.samples.values() if runs]
+        return max(times, default=-math.inf)
 
     def cpu_percent(self, name: str) -> float | None:
         """CPU time over wall time between the first and the last sample, in % of one core."""
