@@ -28,6 +28,8 @@ EXECUTABLES = {
     "amos_sim_bridge": "sim_bridge_node",
     "amos_bringup": "amos_controller",
 }
+#: Nodes an executable makes when it is not one (the composed controller).
+NODES_PER_PROCESS = {"amos_controller": 3}
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +50,12 @@ def _marker(namespace: str) -> str:
     return f"__ns:={namespace}"
 
 
-def _wait_for_nodes(run: Background, namespace: str, count: int = 4, graph=None) -> None:
-    """Until ``count`` node processes of ``namespace`` run and, with ``graph``, have joined
-    the ROS graph (so that they handle a stop signal: run_node has started)."""
+def _wait_for_nodes(
+    run: Background, namespace: str, count: int = 4, graph=None, nodes: int | None = None
+) -> None:
+    """Until ``count`` node processes of ``namespace`` run and, with ``graph``, their ``nodes``
+    nodes (default ``count``: one each) have joined the ROS graph (so that they handle a stop
+    signal: run_node has started)."""
     deadline = time.monotonic() + 60.0
     while len(_node_processes(namespace)) < count:
         assert run.process.poll() is None, run.output()[-3000:]
@@ -61,7 +66,8 @@ def _wait_for_nodes(run: Background, namespace: str, count: int = 4, graph=None)
 
         def joined() -> bool:
             names = probe.get_node_names_and_namespaces()
-            return sum(1 for _, node_namespace in names if node_namespace == namespace) >= count
+            joined_nodes = sum(1 for _, node_namespace in names if node_namespace == namespace)
+            return joined_nodes >= (count if nodes is None else nodes)
 
         graph.spin_until(joined, timeout_s=60)
 
@@ -183,7 +189,10 @@ def test_ros2run_sh_with_the_real_ros2_run_stops_its_node(
         ]
         runs.append(Background(command, env, tmp_path / f"{executable}.log"))
     try:
-        _wait_for_nodes(runs[0], namespace, count=len(runs), graph=graph)
+        # The composed controller is three nodes in one process: every process has joined
+        # only once all of their nodes have.
+        nodes = sum(NODES_PER_PROCESS.get(executable, 1) for executable in EXECUTABLES.values())
+        _wait_for_nodes(runs[0], namespace, count=len(runs), graph=graph, nodes=nodes)
         for run in runs:
             run.signal(stop_signal)  # to the script alone, not to its process group
         for run in runs:
