@@ -8,8 +8,5 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-"$here/setup.sh"
-amos_activate
-cd "$AMOS_ROOT"
-export MPLBACKEND=Agg
+amos_prepare_offline
 python -m amos_experiment.gaits "$@"

@@ -8,10 +8,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-"$here/setup.sh"
-amos_activate
-cd "$AMOS_ROOT"
-export MPLBACKEND=Agg
+amos_prepare_offline
 if [ "${1:-}" = "--science" ]; then
   shift
   exec python -m amos_experiment.science "$@"

@@ -68,6 +68,15 @@ amos_prepare_run() {
   cd "$AMOS_ROOT"
 }
 
+# What a script that runs the simulation without ROS needs (gaits.sh, arena.sh, sweep.sh's
+# runner): set up when needed, activate, work from the project root, draw figures headless.
+amos_prepare_offline() {
+  "$AMOS_ROOT/scripts/setup.sh"
+  amos_activate
+  cd "$AMOS_ROOT"
+  export MPLBACKEND=Agg
+}
+
 # Seconds a process group gets to end after the signal that stops it, before SIGKILL
 # (beyond the 10 s a node gives its own teardown: amos_common.lifecycle.STOP_TIMEOUT_S).
 AMOS_GROUP_STOP_TIMEOUT_S=15
