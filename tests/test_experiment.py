@@ -41,6 +41,58 @@ def test_whole_graph_in_one_process_learns_within_three_attacks(tmp_path: Path) 
     assert_video_shows_the_run(tmp_path)
 
 
+def test_a_stop_signal_mid_run_stops_it_between_spins_and_keeps_what_was_recorded(
+    tmp_path: Path,
+) -> None:
+    """main()'s SIGINT/SIGTERM handlers only record the signal; run() acts on it between two
+    spins. Here the "signal" comes with the progress line that reports the first approach."""
+    import signal
+
+    from amos_experiment.run_experiment import StopRequestedError
+
+    progress: list[str] = []
+    config = ExperimentConfig(attacks=3, mu=0.35, namespace=f"/exp_{tmp_path.name}")
+    with pytest.raises(StopRequestedError, match="SIGTERM"):
+        run(
+            config,
+            tmp_path,
+            in_process=True,
+            out=progress.append,
+            stop_signal=lambda: signal.SIGTERM if "(approach)" in "".join(progress) else None,
+        )
+    rows = (tmp_path / "timeseries.csv").read_text().splitlines()
+    # Header plus the ticks up to the stop: past the 3 s wait before the first attack (42 ticks
+    # at 14 Hz), and far fewer than 3 attacks' worth (about 1,300).
+    assert 42 < len(rows) < 300, len(rows)
+    assert (tmp_path / "bag" / "metadata.yaml").stat().st_size > 0  # the recording was closed
+
+
+def test_main_exits_130_when_the_signal_lands_inside_rclpy_native_code(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    """The failure this guards against, seen in CI: SIGINT arrived while rclpy's C++ was
+    deserializing a JointState; pybind11 turned the exception the handler raised into a
+    TypeError, and the stop became a crash with a traceback. The stand-in for run() does what
+    pybind11 does with any exception raised under it."""
+    import os
+    import signal
+
+    from amos_experiment import run_experiment
+
+    def run_with_a_signal_inside_native_code(config, out_dir, *, stop_signal=lambda: None, **_):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)  # handled before os.kill returns
+        except BaseException as error:
+            raise TypeError("Unable to convert function return value") from error
+        run_experiment._check_stop(stop_signal)  # the next spin
+        raise AssertionError("the stop was not seen")
+
+    monkeypatch.setattr(run_experiment, "run", run_with_a_signal_inside_native_code)
+    assert run_experiment.main(["--out", str(tmp_path)]) == 130
+    assert "SIGINT: stopped" in capsys.readouterr().out
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
 def assert_video_shows_the_run(run_dir: Path) -> None:
     """video.mp4 from the bag: one frame per 1/FPS s of the run, the predator red while its
     sound is on and nowhere red before the first attack."""

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from amos_common.lifecycle import make_executor, tear_down
+from amos_common.lifecycle import StopSignals, make_executor, tear_down
 from amos_common.names import (
     DEFAULT_NAMESPACE,
     SCENARIO_PHASES,
@@ -228,17 +228,29 @@ def _learned_check(config: ExperimentConfig) -> Callable[[RecorderNode], bool]:
     return learned
 
 
+def _never_stopped() -> int | None:
+    return None
+
+
+def _check_stop(stop_signal: Callable[[], int | None]) -> None:
+    signum = stop_signal()
+    if signum is not None:
+        raise StopRequestedError(signal.Signals(signum).name)
+
+
 def _spin_until_finished(
     executor: Executor,
     recorder: RecorderNode,
     config: ExperimentConfig,
     out: Callable[[str], None],
     alive: Callable[[], str | None] = lambda: None,
+    stop_signal: Callable[[], int | None] = _never_stopped,
 ) -> None:
     report = _progress_printer(config, out)
     learned = _learned_check(config)
     deadline = time.monotonic() + config.timeout_s
     while not recorder.finished and not learned(recorder):
+        _check_stop(stop_signal)
         executor.spin_once(timeout_sec=0.1)
         report(recorder)
         problem = alive()
@@ -260,11 +272,14 @@ def run(
     in_process: bool = False,
     out: Callable[[str], None] = print,
     supervise: Callable[[Supervisor], None] | None = None,
+    stop_signal: Callable[[], int | None] = _never_stopped,
 ) -> RunResult:
     """Run one experiment and write timeseries.csv, metrics.json, figure.png and the bag.
 
     The robot starts untrained: a weight file left in ``out_dir`` by an earlier run is kept as
-    rho1.previous.json, not reused.
+    rho1.previous.json, not reused. ``stop_signal`` is polled between spins: once it returns a
+    signal number, every node is stopped, the recording closed with what it holds, and
+    :class:`StopRequestedError` raised.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     weight_file = out_dir / "rho1.json"
@@ -297,7 +312,9 @@ def run(
             processes.update(_start_processes(config, parameters, out_dir, (COMPOSED_CONTROLLER,)))
         else:
             processes.update(_start_processes(config, parameters, out_dir, controller))
-        _wait_for_publishers(executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s)
+        _wait_for_publishers(
+            executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s, stop_signal
+        )
         if in_process:
             nodes += _start_in_process(context, config, parameters, bridge)
             executor.add_node(nodes[-1])
@@ -313,7 +330,7 @@ def run(
                     return f"{name} exited with {process.returncode}; see {out_dir}"
             return None
 
-        _spin_until_finished(executor, recorder, config, out, alive)
+        _spin_until_finished(executor, recorder, config, out, alive, stop_signal)
         wall = time.monotonic() - started
     finally:
         # A second Ctrl-C must not cut the stop short and leave nodes running.
@@ -345,10 +362,6 @@ class StopRequestedError(Exception):
     """SIGINT or SIGTERM stopped the experiment."""
 
 
-def _raise_stopped(signum: int, _frame: object) -> None:
-    raise StopRequestedError(signal.Signals(signum).name)
-
-
 @contextlib.contextmanager
 def _signals_held() -> Iterator[None]:
     """SIGINT and SIGTERM ignored for the duration (in the main thread only)."""
@@ -368,9 +381,11 @@ def _wait_for_publishers(
     recorder: RecorderNode,
     topics: tuple[str, ...],
     timeout_s: float,
+    stop_signal: Callable[[], int | None] = _never_stopped,
 ) -> None:
     deadline = time.monotonic() + timeout_s
     while not recorder.hears(topics):
+        _check_stop(stop_signal)
         if time.monotonic() > deadline:
             missing = [t for t in topics if not recorder.hears((t,))]
             raise TimeoutError(f"no publisher of {missing} matched within {timeout_s} s")
@@ -567,25 +582,33 @@ def main(argv: list[str] | None = None) -> int:
     profiles = PROFILES if options.compare else (options.profile,)
     runs = []
     # Ctrl-C and SIGTERM (e.g. from a script or a service manager) stop the run the same way:
-    # every node process is stopped and the recording closed before this process exits.
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, _raise_stopped)
-    for profile in profiles:
-        run_dir = out_dir / profile if options.compare else out_dir
-        try:
-            result = run(replace(base, profile=profile), run_dir, in_process=options.in_process)
-        except StopRequestedError as stop:
-            print(f"{stop}: stopped; every node stopped, partial results in {run_dir}")
-            return 130
-        _print_summary(result.metrics, run_dir)
-        runs.append((result.columns, result.metrics))
-        if options.video:
-            started = time.monotonic()
-            path = video.render(run_dir)
-            print(f"video: {path} (rendered in {time.monotonic() - started:.1f} s)")
-    if options.compare:
-        figure.draw(runs, out_dir / "figure.png")
-        print(f"comparison figure: {out_dir / 'figure.png'}")
+    # every node process is stopped and the recording closed before this process exits. The
+    # handlers only record the signal; the run acts on it between two spins. A handler that
+    # raised could fire inside rclpy's C++ (a message being deserialized), which turns the
+    # exception into a TypeError and the stop into a crash.
+    with StopSignals() as stop:
+        for profile in profiles:
+            run_dir = out_dir / profile if options.compare else out_dir
+            try:
+                _check_stop(lambda: stop.received)
+                result = run(
+                    replace(base, profile=profile),
+                    run_dir,
+                    in_process=options.in_process,
+                    stop_signal=lambda: stop.received,
+                )
+            except StopRequestedError as stopped:
+                print(f"{stopped}: stopped; every node stopped, partial results in {run_dir}")
+                return 130
+            _print_summary(result.metrics, run_dir)
+            runs.append((result.columns, result.metrics))
+            if options.video:
+                started = time.monotonic()
+                path = video.render(run_dir)
+                print(f"video: {path} (rendered in {time.monotonic() - started:.1f} s)")
+        if options.compare:
+            figure.draw(runs, out_dir / "figure.png")
+            print(f"comparison figure: {out_dir / 'figure.png'}")
     return 0
 
 
