@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from amos_common.names import TICK_RATE_HZ
 from amos_learning.filters import Resonator, make_filter, resonator_coefficients
 from amos_learning.ico import IcoLearner
 from amos_learning.window import delta_rho1, learning_window
 from hypothesis import given
 from hypothesis import strategies as st
 
-RATE = 14.0
 MU = 0.35
 
 
@@ -33,17 +33,17 @@ def test_coefficients_are_the_authors_a_and_b() -> None:
 
 @pytest.mark.parametrize(("f", "q"), [(0.5, 0.6), (0.2, 1.0), (1.5, 3.0)])
 def test_impulse_response_is_h_sampled_at_the_ticks_with_unit_dc_gain(f: float, q: float) -> None:
-    resonator = Resonator(f, q, RATE)
+    resonator = Resonator(f, q, TICK_RATE_HZ)
     ticks = 2000  # long enough for h to have died out (decay time Q/(pi f) <= 1.6 s here)
     response = [resonator.step(1.0 if n == 0 else 0.0) for n in range(ticks)]
     assert response[0] == 0.0  # h(0) = 0: an input reaches u one tick later
-    sampled = np.array([authors_h(n / RATE, f, q) for n in range(ticks)])
+    sampled = np.array([authors_h(n / TICK_RATE_HZ, f, q) for n in range(ticks)])
     # Impulse invariance: u[n] = K h(n/rate), one constant K for every n ...
     scale = response[1] / sampled[1]
     assert np.allclose(response, scale * sampled, atol=1e-12)
     # ... chosen so that the filter passes a constant unchanged: K * sum_n h(n/rate) = 1.
     assert scale * sampled.sum() == pytest.approx(1.0, abs=1e-9)
-    steady = Resonator(f, q, RATE)
+    steady = Resonator(f, q, TICK_RATE_HZ)
     assert [steady.step(1.0) for _ in range(ticks)][-1] == pytest.approx(1.0, abs=1e-9)
 
 
@@ -59,7 +59,7 @@ def test_impulse_response_is_h_sampled_at_the_ticks_with_unit_dc_gain(f: float, 
 )
 def test_invalid_filters_are_refused_with_a_reason(kind: str, f: float, q: float, message: str):
     with pytest.raises(ValueError, match=message):
-        make_filter(kind, f, q, RATE)
+        make_filter(kind, f, q, TICK_RATE_HZ)
 
 
 @given(st.lists(st.tuples(st.sampled_from([0.0, 1.0]), st.sampled_from([0.0, 1.0])), max_size=60))
@@ -92,7 +92,7 @@ def test_a_refused_input_leaves_the_filter_state_unchanged() -> None:
 
 # --- the learning window: a CS pulse at 0, a 2 s US pulse at T --------------------------------
 
-INTERVALS = np.arange(-5.0, 15.0 + 1e-9, 1 / RATE)
+INTERVALS = np.arange(-5.0, 15.0 + 1e-9, 1 / TICK_RATE_HZ)
 
 
 def test_unfiltered_window_is_mu_exactly_while_the_cs_is_on_at_the_us_onset() -> None:

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.sensors import REAR_IR_RANGE_M
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
+from scenario_timeline import Timeline, record
 
 #: A short scenario: two attacks from 0.6 m on a robot that stands still.
 QUICK = ScenarioConfig(
@@ -24,52 +24,16 @@ QUICK = ScenarioConfig(
 MAX_RUN_S = 40.0
 
 
-@dataclass
-class Run:
-    time: list[float] = field(default_factory=list)
-    phase: list[str] = field(default_factory=list)
-    attack: list[int] = field(default_factory=list)
-    sound: list[bool] = field(default_factory=list)
-    distance: list[float] = field(default_factory=list)
-    ir7: list[float] = field(default_factory=list)
-    aw: list[float] = field(default_factory=list)
-    base: list[np.ndarray] = field(default_factory=list)
-    finished_steps: int = 0
-
-    def where(self, phase: str, attack: int) -> np.ndarray:
-        return np.array([p == phase and a == attack for p, a in zip(self.phase, self.attack)])
-
-
-def _run(scenario: ScenarioConfig, seconds: float = MAX_RUN_S, after_finish: int = 5) -> Run:
-    sim = AmosSimulation(scenario=scenario, seed=1)
-    run = Run()
-    try:
-        for _ in range(round(seconds * sim.config.rate_hz)):
-            sim.step()
-            status = sim.scenario_status()
-            run.time.append(sim.time)
-            run.phase.append(status.phase)
-            run.attack.append(status.attack)
-            run.sound.append(status.sound_on)
-            run.distance.append(sim.predator_distance())
-            run.ir7.append(sim.sensors().ir7)
-            run.aw.append(sim.sensors().aw)
-            run.base.append(sim.body_pose()[0])
-            if status.finished:
-                run.finished_steps += 1
-                if run.finished_steps > after_finish:
-                    break
-    finally:
-        sim.close()
-    return run
+def _run(scenario: ScenarioConfig, seconds: float = MAX_RUN_S, after_finish: int = 5) -> Timeline:
+    return record(scenario, seconds, after_finish=after_finish)
 
 
 @pytest.fixture(scope="module")
-def attacks() -> Run:
+def attacks() -> Timeline:
     return _run(QUICK)
 
 
-def test_attacks_go_waiting_approach_retreat_pause_and_finish(attacks: Run) -> None:
+def test_attacks_go_waiting_approach_retreat_pause_and_finish(attacks: Timeline) -> None:
     sequence = []
     for phase, attack in zip(attacks.phase, attacks.attack):
         if not sequence or sequence[-1] != (phase, attack):
@@ -86,7 +50,7 @@ def test_attacks_go_waiting_approach_retreat_pause_and_finish(attacks: Run) -> N
     assert attacks.finished_steps > 1, "the simulation keeps stepping once finished"
 
 
-def test_ir7_rises_as_the_predator_approaches(attacks: Run) -> None:
+def test_ir7_rises_as_the_predator_approaches(attacks: Timeline) -> None:
     approach = attacks.where("approach", 1)
     distance = np.array(attacks.distance)[approach]
     ir7 = np.array(attacks.ir7)[approach]
@@ -97,20 +61,20 @@ def test_ir7_rises_as_the_predator_approaches(attacks: Run) -> None:
     assert ir7[-1] == pytest.approx(expected, abs=0.08)
 
 
-def test_the_predator_stops_at_the_stand_off_and_never_pushes_the_robot(attacks: Run) -> None:
+def test_the_predator_stops_at_the_stand_off_and_never_pushes_the_robot(attacks: Timeline) -> None:
     assert min(attacks.distance) >= QUICK.stop_distance_m - 0.02
     drift = np.linalg.norm(np.array(attacks.base)[:, :2] - attacks.base[0][:2], axis=1)
     assert drift.max() < 0.01
 
 
-def test_the_predator_gives_up_when_it_no_longer_closes_in(attacks: Run) -> None:
+def test_the_predator_gives_up_when_it_no_longer_closes_in(attacks: Timeline) -> None:
     approach_s = attacks.where("approach", 1).sum() / SimConfig().rate_hz
     closing_s = (QUICK.start_distance_m - QUICK.stop_distance_m) / QUICK.approach_speed_m_s
     assert approach_s == pytest.approx(closing_s + QUICK.give_up_after_s, abs=1.0)
     assert approach_s < QUICK.max_attack_s
 
 
-def test_the_sound_is_on_only_while_approaching(attacks: Run) -> None:
+def test_the_sound_is_on_only_while_approaching(attacks: Timeline) -> None:
     for phase, sound in zip(attacks.phase, attacks.sound):
         assert sound == (phase == "approach")
     aw = np.array(attacks.aw)

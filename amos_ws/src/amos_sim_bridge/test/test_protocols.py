@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
-from amos_common.names import SCENARIO_PROTOCOLS
+from amos_common.names import SCENARIO_PROTOCOLS, TICK_RATE_HZ
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.protocols import (
     CS_ONLY_STAND_OFF_M,
@@ -17,9 +16,7 @@ from amos_sim_bridge.protocols import (
     trace_sound_ends,
 )
 from amos_sim_bridge.sensors import REAR_IR_RANGE_M
-from amos_sim_bridge.simulation import AmosSimulation
-
-RATE = 14.0
+from scenario_timeline import Timeline, record
 
 # --- the attack-ending rules, on synthetic distances ---------------------------------------
 
@@ -45,8 +42,8 @@ def endings(rule: str, distance_at: callable, seconds: float, **changes: float) 
     """(time, ending) of every tick until the approach ends or ``seconds`` pass."""
     watch = monitor(rule, **changes)
     result = []
-    for k in range(1, round(seconds * RATE) + 1):
-        t = k / RATE
+    for k in range(1, round(seconds * TICK_RATE_HZ) + 1):
+        t = k / TICK_RATE_HZ
         ending = watch.update(t, distance_at(t))
         result.append((t, ending))
         if ending != "none":
@@ -64,7 +61,7 @@ def test_give_up_ends_an_attack_on_a_slightly_slower_robot_before_any_us() -> No
     # The learning trap: the speaker closes in all along, but max_attack_s (40 s) ends the
     # attack while the robot is still 0.52 m away, outside IR7's range: no US, no learning.
     t, ending = endings("give_up", slower_robot, 120.0)[-1]
-    assert ending == "timeout" and t == pytest.approx(40.0, abs=1 / RATE)
+    assert ending == "timeout" and t == pytest.approx(40.0, abs=1 / TICK_RATE_HZ)
     assert slower_robot(t) > REAR_IR_RANGE_M
 
 
@@ -94,7 +91,7 @@ def test_pursuit_lunges_at_a_robot_that_keeps_its_pace() -> None:
     timeout = ScenarioConfig().pursuit_timeout_s
     t, ending = 0.0, "none"
     while ending == "none" and t < timeout + 30:
-        t += 1 / RATE
+        t += 1 / TICK_RATE_HZ
         gap = 0.8 if not watch.lunging else max(0.8 - 0.3 * (t - timeout), 0.10)
         ending = watch.update(t, gap)
     assert watch.lunging and ending == "timeout"
@@ -113,29 +110,6 @@ def test_trace_ends_the_sound_a_gap_before_the_speaker_is_due_at_half_ir7_range(
 # --- the protocols, around a robot that stands still (simulated: the slow tier) -------------
 
 
-@dataclass
-class Timeline:
-    time: list[float] = field(default_factory=list)
-    phase: list[str] = field(default_factory=list)
-    attack: list[int] = field(default_factory=list)
-    sound: list[bool] = field(default_factory=list)
-    tone: list[float] = field(default_factory=list)
-    distance: list[float] = field(default_factory=list)
-    ir7: list[float] = field(default_factory=list)
-    aw: list[float] = field(default_factory=list)
-    ended_by: list[str] = field(default_factory=list)
-    approach_speed: list[float] = field(default_factory=list)
-
-    def array(self, name: str) -> np.ndarray:
-        return np.asarray(getattr(self, name))
-
-    def first(self, mask: np.ndarray) -> float:
-        return float(self.array("time")[np.flatnonzero(mask)[0]])
-
-    def last(self, mask: np.ndarray) -> float:
-        return float(self.array("time")[np.flatnonzero(mask)[-1]])
-
-
 def quick(**changes) -> ScenarioConfig:
     """Two attacks from 0.6 m on a robot that stands still (so it is always caught)."""
     values = dict(
@@ -150,28 +124,7 @@ def quick(**changes) -> ScenarioConfig:
 
 
 def run(scenario: ScenarioConfig, seed: int = 1, seconds: float = 90.0) -> Timeline:
-    sim = AmosSimulation(scenario=scenario, seed=seed)
-    line = Timeline()
-    try:
-        for _ in range(round(seconds * RATE)):
-            sim.step()
-            status = sim.scenario_status()
-            reading = sim.sensors()
-            line.time.append(sim.time)
-            line.phase.append(status.phase)
-            line.attack.append(status.attack)
-            line.sound.append(status.sound_on)
-            line.tone.append(status.tone_hz)
-            line.distance.append(sim.predator_distance())
-            line.ir7.append(reading.ir7)
-            line.aw.append(reading.aw)
-            line.ended_by.append(status.ended_by)
-            line.approach_speed.append(status.approach_speed_m_s)
-            if status.finished:
-                break
-    finally:
-        sim.close()
-    return line
+    return record(scenario, seconds, seed=seed)
 
 
 @pytest.fixture(scope="module")
@@ -270,10 +223,10 @@ def test_sound_lead_sounds_at_the_start_point_before_the_approach() -> None:
     line = run(quick(sound_lead_s=2.0, attacks=1))
     lead = line.array("phase") == "lead"
     assert line.array("sound")[lead].all()
-    assert lead.sum() == pytest.approx(2.0 * RATE, abs=1)
+    assert lead.sum() == pytest.approx(2.0 * TICK_RATE_HZ, abs=1)
     assert np.ptp(line.array("distance")[lead]) < 0.01  # the speaker stands still
     assert line.first(line.array("phase") == "approach") - line.first(lead) == pytest.approx(
-        2.0, abs=1.5 / RATE
+        2.0, abs=1.5 / TICK_RATE_HZ
     )
 
 
@@ -281,7 +234,7 @@ def test_sound_lead_sounds_at_the_start_point_before_the_approach() -> None:
 def test_sound_duration_cuts_the_sound_short() -> None:
     line = run(quick(sound_duration_s=1.5, attacks=1))
     sound = line.array("sound")
-    assert sound.sum() == pytest.approx(1.5 * RATE, abs=1)
+    assert sound.sum() == pytest.approx(1.5 * TICK_RATE_HZ, abs=1)
     assert line.last(sound) < line.first(line.array("ir7") > 0.1)
 
 
