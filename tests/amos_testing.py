@@ -138,6 +138,17 @@ def copy_of_the_project(target: Path) -> None:
             shutil.copy2(source, destination)
 
 
+def environment(**changes: str | None) -> dict[str, str]:
+    """This process's environment with ``changes``: a value sets a variable, None removes it."""
+    env = dict(os.environ)
+    for name, value in changes.items():
+        if value is None:
+            env.pop(name, None)
+        else:
+            env[name] = value
+    return env
+
+
 def unique_namespace(prefix: str = "amos_test") -> str:
     """A namespace no other test (or test run) uses: nodes in it see only each other's topics."""
     return f"/{prefix}_{os.getpid()}_{next(_counter)}_{uuid.uuid4().hex[:6]}"

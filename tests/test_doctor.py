@@ -6,19 +6,15 @@ import os
 import subprocess
 from pathlib import Path
 
-from amos_testing import ROOT
+from amos_testing import ROOT, environment
 
 DOCTOR = str(ROOT / "scripts" / "doctor.sh")
 
 
 def _doctor(**changes: str | None) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
-    for name, value in changes.items():
-        if value is None:
-            env.pop(name, None)
-        else:
-            env[name] = value
-    return subprocess.run([DOCTOR], env=env, capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [DOCTOR], env=environment(**changes), capture_output=True, text=True, timeout=300
+    )
 
 
 def _problems(result: subprocess.CompletedProcess) -> list[str]:

@@ -5,7 +5,6 @@ a ROS domain of its own."""
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 
 import pytest
@@ -13,7 +12,7 @@ from amos_cpg.cpg_node import CpgNode
 from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode
-from amos_testing import ROOT, set_parameter
+from amos_testing import ROOT, environment, set_parameter
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph]
 COMMON_SH = ROOT / "scripts" / "lib" / "common.sh"
@@ -133,18 +132,8 @@ def _bash(script: str, env: dict[str, str]) -> subprocess.Popen:
     )
 
 
-def _environment(**changes: str | None) -> dict[str, str]:
-    env = dict(os.environ)
-    for key, value in changes.items():
-        if value is None:
-            env.pop(key, None)
-        else:
-            env[key] = value
-    return env
-
-
 def test_concurrent_runs_claim_different_domains() -> None:
-    env = _environment(ROS_DOMAIN_ID=None)
+    env = environment(ROS_DOMAIN_ID=None)
     runs = [_bash("amos_claim_domain; echo $ROS_DOMAIN_ID; sleep 2", env) for _ in range(2)]
     ids = []
     for run in runs:
@@ -163,7 +152,7 @@ def test_concurrent_runs_claim_different_domains() -> None:
 def test_discovery_is_localhost_unless_the_user_chose_a_range(
     user_setting: str | None, expected: str
 ) -> None:
-    env = _environment(ROS_AUTOMATIC_DISCOVERY_RANGE=user_setting, ROS_DOMAIN_ID=None)
+    env = environment(ROS_AUTOMATIC_DISCOVERY_RANGE=user_setting, ROS_DOMAIN_ID=None)
     run = _bash("amos_isolation_defaults; echo $ROS_AUTOMATIC_DISCOVERY_RANGE $ROS_DOMAIN_ID", env)
     out, err = run.communicate(timeout=30)
     assert run.returncode == 0, err
@@ -171,7 +160,7 @@ def test_discovery_is_localhost_unless_the_user_chose_a_range(
 
 
 def test_a_domain_the_user_set_is_kept() -> None:
-    env = _environment(ROS_DOMAIN_ID="7")
+    env = environment(ROS_DOMAIN_ID="7")
     run = _bash("amos_isolation_defaults; echo $ROS_DOMAIN_ID", env)
     out, _ = run.communicate(timeout=30)
     assert out.strip() == "7"
