@@ -134,12 +134,16 @@ def assert_bag_holds_every_topic(bag: Path, result) -> None:
     (mcap_file,) = bag.glob("*.mcap")
     counts: dict[str, int] = {}
     rho1_values, odom, tf, static, description, markers = set(), [], [], [], [], []
+    clock_lag_ns = set()
     with open(mcap_file, "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
-        for _, channel, _, decoded in reader.iter_decoded_messages():
+        for _, channel, message, decoded in reader.iter_decoded_messages():
             topic = channel.topic
             counts[topic] = counts.get(topic, 0) + 1
-            if topic.endswith("learning/rho1"):
+            if topic == Topics.CLOCK:
+                tick_ns = decoded.clock.sec * 1_000_000_000 + decoded.clock.nanosec
+                clock_lag_ns.add(tick_ns - message.log_time)
+            elif topic.endswith("learning/rho1"):
                 rho1_values.add(round(decoded.data, 6))
             elif topic.endswith(Topics.ODOM):
                 odom.append(decoded)
@@ -154,6 +158,8 @@ def assert_bag_holds_every_topic(bag: Path, result) -> None:
     assert len(counts) == len(RECORDED_TOPICS) + len(MADE_TOPICS)
     ticks = len(result.columns["t"])
     assert counts[Topics.CLOCK] >= ticks - 1 and len(odom) >= ticks - 1
+    # Each message is logged at the sim time of its tick: /clock at the time it carries.
+    assert clock_lag_ns == {0}, sorted(clock_lag_ns)[:5]
     # The same data as the analysis: rho1 took the values of timeseries.csv's column.
     assert rho1_values == {round(v, 6) for v in result.columns["rho1"]}
     # TF: odom -> base_link where the odometry says, every link from joint_states.

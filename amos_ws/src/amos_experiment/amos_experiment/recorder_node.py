@@ -102,14 +102,12 @@ def _cdr_float32(data: bytes) -> float:
     return deserialize_message(data, Float32).data
 
 
-def _cdr_clock_s(data: bytes) -> float:
-    """rosgraph_msgs/Clock as seconds, from the serialized message."""
+def _cdr_clock(data: bytes) -> tuple[int, int]:
+    """rosgraph_msgs/Clock as (sec, nanosec), from the serialized message."""
     if data[:2] == _CDR_LE and len(data) >= 12:
-        sec, nanosec = _TIME.unpack_from(data, 4)
-    else:
-        clock = deserialize_message(data, Clock).clock
-        sec, nanosec = clock.sec, clock.nanosec
-    return sec + nanosec * 1e-9
+        return _TIME.unpack_from(data, 4)
+    clock = deserialize_message(data, Clock).clock
+    return clock.sec, clock.nanosec
 
 
 def _cdr_header_stamp_ns(data: bytes) -> int | None:
@@ -163,6 +161,8 @@ class RecorderNode(Node):
         self.ticks = 0
         self.wall_start = time.monotonic()
         self.sim_time = 0.0
+        #: The newest /clock in ns: what each message of its tick is logged at in the bag.
+        self._tick_ns = 0
         self._last_pose: tuple[float, float, float] | None = None
         self.messages = 0
         self._frames = RobotFrames.from_urdf(URDF_PATH)
@@ -214,13 +214,15 @@ class RecorderNode(Node):
         # The hot path of a recorded run (14 messages a tick): the small messages are read
         # straight from their CDR bytes (docs/performance.md).
         self.messages += 1
-        stamp = int(self.sim_time * 1e9)
-        if topic in _FLOAT_COLUMNS:
-            self.table.update(**{_FLOAT_COLUMNS[topic]: _cdr_float32(data)})
-        elif topic == Topics.CLOCK:
-            self.sim_time = _cdr_clock_s(data)
+        if topic == Topics.CLOCK:  # a new tick: it and the rest of the tick are logged at it
+            sec, nanosec = _cdr_clock(data)
+            self._tick_ns = sec * 1_000_000_000 + nanosec
+            self.sim_time = sec + nanosec * 1e-9
             self.table.start_tick(self.sim_time)
             self.ticks += 1
+        stamp = self._tick_ns
+        if topic in _FLOAT_COLUMNS:
+            self.table.update(**{_FLOAT_COLUMNS[topic]: _cdr_float32(data)})
         elif topic == Topics.JOINT_COMMANDS:
             # The answer to the tick it is stamped with (cpg_node stamps the tick's sim time).
             command = deserialize_message(data, JointState)

@@ -4,7 +4,7 @@ deserialize_message, for every field it uses."""
 import math
 
 import pytest
-from amos_experiment.recorder_node import _cdr_clock_s, _cdr_float32, _cdr_odom_pose
+from amos_experiment.recorder_node import _cdr_clock, _cdr_float32, _cdr_odom_pose
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -21,7 +21,7 @@ def test_float32_as_deserialized(value: float) -> None:
 def test_clock_as_deserialized(sec: int, nanosec: int) -> None:
     message = Clock()
     message.clock.sec, message.clock.nanosec = sec, nanosec
-    assert _cdr_clock_s(serialize_message(message)) == sec + nanosec * 1e-9
+    assert _cdr_clock(serialize_message(message)) == (sec, nanosec)
 
 
 # Frame ids of every length modulo 8, so that each alignment of the pose is exercised.
