@@ -140,7 +140,7 @@ class AttackLedger:
 
     def summary(self) -> dict[str, Any]:
         """Attacks, the first escaped on the sound alone, and whether every later one was."""
-        escaped = [a["cs_escape"] and a["us_onsets"] == 0 for a in self.attacks]
+        escaped = [metrics.escaped_on_the_sound(a) for a in self.attacks]
         learned = next((a["index"] for a, e in zip(self.attacks, escaped) if e), None)
         later = [e for a, e in zip(self.attacks, escaped) if learned and a["index"] >= learned]
         return {

@@ -54,6 +54,12 @@ def _onsets(signal: np.ndarray) -> np.ndarray:
     return np.flatnonzero(high[1:] & ~high[:-1]) + 1
 
 
+def escaped_on_the_sound(attack: Mapping[str, Any]) -> bool:
+    """An attack of :func:`attack_metrics` that the robot fled on the sound alone: a CS escape
+    and no US onset (the predator never came into IR7 range)."""
+    return bool(attack["cs_escape"]) and attack["us_onsets"] == 0
+
+
 def _steady_mask(v: np.ndarray, t: np.ndarray, condition: np.ndarray) -> np.ndarray:
     mask = np.zeros_like(condition)
     since = -math.inf
@@ -156,12 +162,12 @@ def _pairing_timing(
         return None, None
     at = int(us_onsets[0])
     before = cs[: at + 1]
-    rises = np.flatnonzero(before[1:] & ~before[:-1]) + 1
+    rises = _onsets(before)
     starts = np.concatenate(([0], rises)) if before.size and before[0] else rises
     onset = round(float(t[at] - t[starts[-1]]), 3) if starts.size else None
     if before[-1] or not before.any():
         return onset, None
-    falls = np.flatnonzero(~before[1:] & before[:-1]) + 1
+    falls = _onsets(~before)
     return onset, round(float(t[at] - t[falls[-1]]), 3)
 
 
@@ -179,7 +185,7 @@ def summary(
     and the input filter of the run) are added as they are."""
     data = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
     attacks = attack_metrics(columns, escape_speed_m_s)
-    learned = [a["index"] for a in attacks if a["cs_escape"] and a["us_onsets"] == 0]
+    learned = [a["index"] for a in attacks if escaped_on_the_sound(a)]
     t, v, speed = data["t"], data["v"], data["forward_speed"]
     normal = _steady_mask(v, t, v < NORMAL_V)
     fast = _steady_mask(v, t, v >= 1.0)
@@ -201,7 +207,7 @@ def summary(
         "rho1_final": _round(float(data["rho1"][-1]) if t.size else None, 6),
         "us_onsets_total": sum(a["us_onsets"] for a in attacks),
         "paired_us_onsets_total": sum(a["paired_us_onsets"] for a in attacks),
-        "cs_escapes": sum(1 for a in attacks if a["cs_escape"] and a["us_onsets"] == 0),
+        "cs_escapes": len(learned),
         "timeouts": sum(1 for a in attacks if a["ended_by"] == "timeout"),
         "ticks_recorded": int(t.size),
         "ticks_missing": int(max(expected - t.size, 0)),

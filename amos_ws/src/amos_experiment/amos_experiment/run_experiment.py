@@ -223,7 +223,7 @@ def _learned_check(config: ExperimentConfig) -> Callable[[RecorderNode], bool]:
             return False
         columns = {name: recorder.table.column(name) for name in COLUMNS}
         attacks = metrics.attack_metrics(columns, config.approach_speed_m_s)
-        return bool(attacks) and attacks[-1]["cs_escape"] and attacks[-1]["us_onsets"] == 0
+        return bool(attacks) and metrics.escaped_on_the_sound(attacks[-1])
 
     return learned
 
