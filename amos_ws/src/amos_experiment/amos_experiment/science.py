@@ -30,8 +30,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from amos_common.names import TICK_RATE_HZ
 
-from amos_experiment.sweep import Grid, run_sweep, spread
+from amos_experiment.sweep import Grid, number_or_inf, run_sweep, spread
+from amos_experiment.sweep_plots import spread_bars
 
 #: Seeds of every study: 20 per grid point.
 SEEDS = list(range(100, 120))
@@ -82,8 +84,7 @@ def _floats(text: str) -> list[float | None]:
 
 
 def _attacks_to_learn(row: dict[str, Any]) -> float:
-    value = row.get("attacks_to_learn")
-    return math.inf if value in (None, "") else float(value)
+    return number_or_inf(row.get("attacks_to_learn"))
 
 
 def _fmt(stats: dict[str, float], digits: int = 0, limit: int | None = None) -> str:
@@ -135,7 +136,7 @@ def study_window(ctx: Context) -> dict[str, str]:
     from amos_learning.ico import DEFAULT_MU
     from amos_learning.window import learning_window
 
-    intervals = np.arange(-5.0, 15.0 + 1e-9, 1 / 14)
+    intervals = np.arange(-5.0, 15.0 + 1e-9, 1 / TICK_RATE_HZ)
     shapes = [("CS a 1 s pulse", 1.0), ("CS on until the US ends (delay)", None)]
     figure, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
     lines = []
@@ -457,13 +458,12 @@ def study_controls(ctx: Context) -> dict[str, str]:
             silent = _fmt(spread(gap), 2) if gap else "—"
             cells = (protocol, kind, _fmt(rho1, 2), _fmt(paired), interval, silent)
             lines.append("| " + " | ".join(cells) + " |")
-            axis.errorbar(
+            spread_bars(
+                axis,
                 [i + (k - 0.5) * 0.25],
-                [rho1["median"]],
-                yerr=[[rho1["median"] - rho1["low"]], [rho1["high"] - rho1["median"]]],
+                [rho1],
                 marker="os"[k],
                 color=("tab:blue", "tab:orange")[k],
-                capsize=3,
                 label=kind if i == 0 else None,
             )
     axis.set_xticks(range(len(CONTROL_PROTOCOLS)), CONTROL_PROTOCOLS)
@@ -520,18 +520,7 @@ def study_duration(ctx: Context) -> dict[str, str]:
             )
         color = ("tab:blue", "tab:orange")[k]
         axes[0].scatter(xs, ys, s=10, alpha=0.6, color=color, label=kind)
-        axes[1].errorbar(
-            DURATIONS_S,
-            [s["median"] for s in stats],
-            yerr=[
-                [s["median"] - s["low"] for s in stats],
-                [s["high"] - s["median"] for s in stats],
-            ],
-            marker="os"[k],
-            color=color,
-            capsize=3,
-            label=kind,
-        )
+        spread_bars(axes[1], DURATIONS_S, stats, marker="os"[k], color=color, label=kind)
     axes[0].axvline(0, color="grey", linewidth=0.6)
     axes[0].set_xlabel("US onset − end of the sound (s; < 0: the sound still on)")
     axes[0].set_ylabel("Δρ1 in the attack (μ = 0.35)")

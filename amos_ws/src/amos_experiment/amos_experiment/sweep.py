@@ -411,7 +411,7 @@ def run_sweep(
         done = _load_result(out_dir / "runs" / run_id)
         if done is not None:
             rows[run_id] = done
-    todo = [spec for spec, run_id in zip(specs, ids) if run_id not in rows]
+    todo = [(spec, run_id) for spec, run_id in zip(specs, ids) if run_id not in rows]
     commit = source_commit()
     (out_dir / "grid.json").write_text(
         json.dumps({**_grid_record(grid), "commit": commit}, indent=2) + "\n"
@@ -428,7 +428,8 @@ def run_sweep(
     retried: set[str] = set()
     try:
         pending = {
-            submit(spec.as_dict(), str(out_dir / "runs" / spec.run_id())): spec for spec in todo
+            submit(spec.as_dict(), str(out_dir / "runs" / run_id)): (spec, run_id)
+            for spec, run_id in todo
         }
         progress.running = min(len(pending), jobs if scheduler is None else len(pending))
         progress.show(force=True)
@@ -439,13 +440,12 @@ def run_sweep(
                 progress.show()
                 continue
             for future in finished:
-                spec = pending.pop(future)
+                spec, run_id = pending.pop(future)
                 row = _row_of(future, spec)
-                run_id = spec.run_id()
                 if row["error"].startswith("recording incomplete") and run_id not in retried:
                     retried.add(run_id)
                     out(f"\nsweep: {run_id}: {row['error']}; running it again")
-                    pending[submit(spec.as_dict(), str(out_dir / "runs" / run_id))] = spec
+                    pending[submit(spec.as_dict(), str(out_dir / "runs" / run_id))] = (spec, run_id)
                     continue
                 row["commit"] = commit
                 _save_row(out_dir / "runs" / run_id, row)
@@ -472,7 +472,8 @@ def run_sweep(
     from amos_experiment import sweep_plots
 
     sweep_plots.summary_plot(summary, list(grid.dimensions), out_dir / "summary.png")
-    ran_here = [r for r in ordered if r["run_id"] in {s.run_id() for s in todo}]
+    ran_here_ids = {run_id for _, run_id in todo}
+    ran_here = [r for r in ordered if r["run_id"] in ran_here_ids]
     busy = sum(float(r["run_wall_s"]) for r in ran_here)
     failed = [r for r in ordered if r["status"] != "ok"]
     out(
@@ -589,7 +590,8 @@ INTERVAL = (2.5, 97.5)
 SUMMARISED = ("attacks_to_learn", "rho1_final", "paired_us_onsets_total", "cs_escapes")
 
 
-def _number(value: Any) -> float:
+def number_or_inf(value: Any) -> float:
+    """A figure of a result row as a number; missing (None or "") counts as infinite."""
     if value is None or value == "":
         return math.inf
     return float(value)
@@ -619,7 +621,7 @@ def summarise(rows: Sequence[dict[str, Any]], dimensions: Sequence[str]) -> list
         entry["runs_failed"] = len(members) - len(ok)
         entry["never_learned"] = sum(1 for r in ok if r.get("attacks_to_learn") in (None, ""))
         for name in SUMMARISED:
-            values = [_number(r.get(name)) for r in ok]
+            values = [number_or_inf(r.get(name)) for r in ok]
             for stat, value in spread(values).items():
                 entry[f"{name}.{stat}"] = value
         summary.append(entry)
