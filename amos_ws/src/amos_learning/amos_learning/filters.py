@@ -62,14 +62,6 @@ def resonator_coefficients(filter_hz: float, filter_q: float) -> tuple[float, fl
     return a, b
 
 
-def impulse_response(t: float, filter_hz: float, filter_q: float) -> float:
-    """h(t) of the continuous resonator (0 for t < 0), unnormalised as the authors write it."""
-    if t < 0:
-        return 0.0
-    a, b = resonator_coefficients(filter_hz, filter_q)
-    return math.exp(a * t) * math.sin(b * t) / b
-
-
 class NoFilter:
     """u = x."""
 

@@ -113,12 +113,6 @@ class IcoLearner:
         starting from rest; raises ValueError for an unknown kind or invalid filter values."""
         filters = (make_filter(kind, filter_hz, filter_q, rate_hz) for _ in range(2))
         self._filter0, self._filter1 = filters
-        self._input_filter = kind
-
-    @property
-    def input_filter(self) -> str:
-        """``none`` or ``resonator``."""
-        return self._input_filter
 
     @property
     def mu(self) -> float:
