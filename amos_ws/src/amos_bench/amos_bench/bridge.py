@@ -12,10 +12,22 @@ from __future__ import annotations
 import os
 import sys
 import time
+from pathlib import Path
 
 from amos_common.lifecycle import run_node
 
 LOG_ENV = "AMOS_BENCH_TICK_LOG"
+
+
+def read_tick_log(path: Path) -> list[tuple[int, int]]:
+    """The (start, end) monotonic times (ns) of each tick that ``main`` wrote to ``path``; none
+    when the file is not there (the bridge did not stop cleanly)."""
+    if not path.exists():
+        return []
+    lines = path.read_text().split("\n")
+    return [
+        (int(start), int(end)) for start, end in (line.split() for line in lines if line.strip())
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:

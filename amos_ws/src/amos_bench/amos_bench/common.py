@@ -54,16 +54,23 @@ def descendants(pid: int) -> list[int]:
     return found
 
 
-def peak_rss_mb(pid: int) -> float | None:
-    """The largest VmHWM (peak resident memory, MB) of ``pid`` and its descendants."""
-    peak = None
+def largest_status_mb(pid: int, key: str) -> float | None:
+    """The largest ``key`` field (in kB, e.g. ``VmRSS:``) of /proc/PID/status over ``pid`` and
+    its descendants, in MB; None when none of them could be read."""
+    largest = None
     for current in descendants(pid):
-        with contextlib.suppress(OSError):
+        with contextlib.suppress(OSError, ValueError):
             with open(f"/proc/{current}/status") as handle:
                 for line in handle:
-                    if line.startswith("VmHWM:"):
+                    if line.startswith(key):
                         value = int(line.split()[1]) / 1024.0
-                        peak = value if peak is None else max(peak, value)
+                        largest = value if largest is None else max(largest, value)
+    return largest
+
+
+def peak_rss_mb(pid: int) -> float | None:
+    """The largest VmHWM (peak resident memory, MB) of ``pid`` and its descendants."""
+    peak = largest_status_mb(pid, "VmHWM:")
     return None if peak is None else round(peak, 1)
 
 

@@ -160,12 +160,10 @@ def realtime(
         tear_down(executor, [probe], context)
     # The bridge's own record: when each tick callback started (the tick) and ended.
     starts, ends = [], []
-    for line in tick_log.read_text().split("\n") if tick_log.exists() else []:
-        if line.strip():
-            start, end = (int(v) for v in line.split())
-            if window[0] <= start <= window[1]:
-                starts.append(start * 1e-9)
-                ends.append(end * 1e-9)
+    for start, end in bridge.read_tick_log(tick_log):
+        if window[0] <= start <= window[1]:
+            starts.append(start * 1e-9)
+            ends.append(end * 1e-9)
     result = tick_statistics(starts)
     result["clock"] = "start of the bridge's tick callback (timed inside the bridge process)"
     durations_ms = (np.asarray(ends) - np.asarray(starts)) * 1000.0

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from amos_bench.common import descendants
+from amos_bench.common import descendants, largest_status_mb
 
 _CLOCK_TICKS_PER_S = os.sysconf("SC_CLK_TCK")
 _SECONDS_PER_HOUR = 3600.0
@@ -40,15 +40,7 @@ def cpu_seconds(pid: int) -> float | None:
 
 def resident_mb(pid: int) -> float | None:
     """The largest VmRSS (MB) of ``pid`` and its descendants; None when it is gone."""
-    largest = None
-    for current in descendants(pid):
-        with contextlib.suppress(OSError, ValueError):
-            with open(f"/proc/{current}/status") as handle:
-                for line in handle:
-                    if line.startswith("VmRSS:"):
-                        value = int(line.split()[1]) / 1024.0
-                        largest = value if largest is None else max(largest, value)
-    return largest
+    return largest_status_mb(pid, "VmRSS:")
 
 
 def slope_per_hour(times_s: Sequence[float], values: Sequence[float]) -> float | None:
