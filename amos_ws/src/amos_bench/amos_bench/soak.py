@@ -48,7 +48,7 @@ from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.qos import TICK_QOS
 from amos_experiment import metrics
-from amos_experiment.node_launch import COMPOSED_CONTROLLER, merged_parameters
+from amos_experiment.node_launch import COMPOSED_CONTROLLER
 from amos_experiment.recorder_node import RecorderNode
 from amos_experiment.run_experiment import CONTROLLER_TOPICS, ExperimentConfig
 from amos_learning.ico import DEFAULT_RHO1_MAX
@@ -290,12 +290,12 @@ def soak(
         namespace=namespace,
         ico_parameters=dict(ico_parameters or {}),
         bridge_parameters={"stop_when_finished": not realtime},
+        composed=composed,
     )
     log_dir.mkdir(parents=True, exist_ok=True)
     parameters = config.node_parameters(log_dir)
     controller: tuple[str, ...] = CONTROLLER
     if composed:
-        parameters[COMPOSED_CONTROLLER] = merged_parameters(parameters, CONTROLLER)
         controller = (COMPOSED_CONTROLLER,)
     # Realtime: the bridge times its own ticks (amos_bench.bridge, as in the tick benchmark).
     tick_log = log_dir / "bridge_ticks.txt"
@@ -439,12 +439,11 @@ def _bridge_ticks(tick_log: Path, window: list[float]) -> dict[str, Any]:
     """Missed and late ticks of the bridge's own record, within the measured window."""
     if not tick_log.exists() or len(window) < 2:
         return {"ticks": 0}
-    starts = []
-    for line in tick_log.read_text().split("\n"):
-        if line.strip():
-            start_ns = int(line.split()[0])
-            if window[0] <= start_ns * 1e-9 <= window[1]:
-                starts.append(start_ns * 1e-9)
+    starts = [
+        start * 1e-9
+        for start, _ in bridge.read_tick_log(tick_log)
+        if window[0] <= start * 1e-9 <= window[1]
+    ]
     statistics = tick_statistics(starts)
     statistics["clock"] = "start of the bridge's tick callback (timed inside the bridge process)"
     return statistics

@@ -114,10 +114,11 @@ class ExperimentConfig:
         }
 
     def node_parameters(self, out_dir: Path) -> dict[str, dict[str, Any]]:
-        """Parameters of each node, by executable name. The controller runs on the
-        simulation's clock (/clock), so every stamp of the graph is simulated time."""
+        """Parameters of each node, by executable name (with ``composed``, also those of the
+        composed controller). The controller runs on the simulation's clock (/clock), so every
+        stamp of the graph is simulated time."""
         sim_time = {"use_sim_time": True}
-        return {
+        parameters = {
             NodeNames.PREPROCESS: {**sim_time},
             NodeNames.ICO: {
                 **sim_time,
@@ -141,6 +142,9 @@ class ExperimentConfig:
                 **self.bridge_parameters,
             },
         }
+        if self.composed:
+            parameters[COMPOSED_CONTROLLER] = merged_parameters(parameters, EXECUTABLES[:-1])
+        return parameters
 
 
 @dataclass
@@ -177,8 +181,6 @@ class Supervisor:
 
     def restart(self, executable: str) -> None:
         parameters = self._config.node_parameters(self._out_dir)
-        if executable == COMPOSED_CONTROLLER:
-            parameters[executable] = merged_parameters(parameters, EXECUTABLES[:-1])
         self.processes.update(
             _start_processes(self._config, parameters, self._out_dir, (executable,), append=True)
         )
@@ -308,7 +310,6 @@ def run(
             for node in nodes:
                 executor.add_node(node)
         elif config.composed:
-            parameters[COMPOSED_CONTROLLER] = merged_parameters(parameters, controller)
             processes.update(_start_processes(config, parameters, out_dir, (COMPOSED_CONTROLLER,)))
         else:
             processes.update(_start_processes(config, parameters, out_dir, controller))
