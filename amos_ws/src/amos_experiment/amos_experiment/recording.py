@@ -30,23 +30,17 @@ COLUMNS: dict[str, str] = {
     "approach_speed": "the current attack's approach speed, m/s (sim/scenario)",
     "ended_by": "why the current or last attack ended, code (sim/scenario)",
 }
-#: The sim/scenario fields the table keeps, by field name -> column.
-SCENARIO_COLUMNS = {
-    "attack": "attack",
-    "phase": "phase",
-    "sound_on": "sound_on",
-    "approach_speed": "approach_speed",
-    "ended_by": "ended_by",
+#: The sim/scenario fields the table keeps (each a column of the same name), by their index in
+#: the message; looked up once here, as scenario_columns runs once a tick.
+_SCENARIO_INDEX = {
+    name: SCENARIO_FIELDS.index(name)
+    for name in ("attack", "phase", "sound_on", "approach_speed", "ended_by")
 }
 
 
 def scenario_columns(data: tuple[float, ...]) -> dict[str, float]:
     """The table's columns from one sim/scenario message (fields it lacks are left out)."""
-    return {
-        column: data[SCENARIO_FIELDS.index(field)]
-        for field, column in SCENARIO_COLUMNS.items()
-        if SCENARIO_FIELDS.index(field) < len(data)
-    }
+    return {name: data[index] for name, index in _SCENARIO_INDEX.items() if index < len(data)}
 
 
 #: How many closed rows back a late answer to a tick may still be recorded in its row.

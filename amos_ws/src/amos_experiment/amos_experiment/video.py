@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from amos_sim_bridge.geometry import yaw_of
 
 from amos_experiment.bag import BAG_FOLDER
 from amos_experiment.recording import read_csv
@@ -169,8 +170,7 @@ class _Scene:
                 rgbaColor=SOUND_ON_RGBA if state.sound_on else SOUND_OFF_RGBA,
                 physicsClientId=client,
             )
-        x, y, z, w = state.orientation
-        heading = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        heading = yaw_of(state.orientation)
         target = (
             state.position[0] - CAMERA_BEHIND_M * math.cos(heading),
             state.position[1] - CAMERA_BEHIND_M * math.sin(heading),
