@@ -302,9 +302,7 @@ class Predator:
         self.phase = "waiting"
         self._phase_start = 0.0
         self._stand_off = stand_off(config.protocol, config.stop_distance_m)
-        self._start_distance = config.start_distance_m
         self._approach_speed = 0.0
-        self._approach_start = 0.0
         self._approach_s = 0.0
         self._pause_s = config.pause_s
         self._monitor: ApproachMonitor | None = None
@@ -430,13 +428,11 @@ class Predator:
         config = self.config
         self.attack += 1
         self.ended_by = "none"
-        self._start_distance = self._jittered(
-            config.start_distance_m, config.start_distance_jitter_m
-        )
+        start_distance = self._jittered(config.start_distance_m, config.start_distance_jitter_m)
         self._approach_speed = config.approach_speed_m_s * self._jittered(
             1.0, config.approach_speed_jitter
         )
-        start = tip - forward * (self._start_distance + config.speaker_radius_m)
+        start = tip - forward * (start_distance + config.speaker_radius_m)
         # Teleporting is safe here: the start lies start_distance_m from the robot.
         self._pivot = start
         self._client.resetBasePositionAndOrientation(self.body, self._pivot3(), [0, 0, 0, 1])
@@ -449,7 +445,7 @@ class Predator:
                 self._monitor = None
                 self._set_phase("lead", time)
                 return
-        self._begin_approach(time, self._start_distance)
+        self._begin_approach(time, start_distance)
 
     def _begin_approach(self, time: float, distance: float) -> None:
         config = self.config
@@ -465,13 +461,12 @@ class Predator:
             pursuit_timeout_s=config.pursuit_timeout_s,
         )
         self._closing = ClosingSpeed()
-        self._approach_start = time
         self._set_phase("approach", time)
 
     def _end_attack(self, time: float, ending: str) -> None:
         config = self.config
         self.ended_by = ending
-        self._approach_s = time - self._approach_start
+        self._approach_s = time - self._monitor.start_time
         if config.protocol in SOUND_WITH_ATTACK:
             self._sound_off(time)  # the sound never outlasts its attack
         elif config.protocol == "backward":
