@@ -19,6 +19,8 @@ from typing import NamedTuple
 import numpy as np
 from amos_common.names import Frames
 
+from amos_sim_bridge.geometry import rotation_matrix
+
 Vector = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
 
@@ -77,10 +79,7 @@ def quaternion_multiply(a: Sequence[float], b: Sequence[float]) -> Quaternion:
 
 def rotate(q: Sequence[float], v: Sequence[float]) -> np.ndarray:
     """``v`` rotated by the unit quaternion ``q`` (xyzw)."""
-    u = np.asarray(q[:3], dtype=float)
-    w = float(q[3])
-    v = np.asarray(v, dtype=float)
-    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+    return rotation_matrix(q) @ np.asarray(v, dtype=float)
 
 
 class RobotFrames:

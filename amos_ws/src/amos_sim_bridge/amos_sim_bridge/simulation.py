@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -399,10 +400,9 @@ class AmosSimulation:
 
     def _sample(self) -> None:
         client = self._client
-        states = client.getJointStates(self.robot, self._servo)
-        self._joint_position = np.array([s[0] for s in states])
-        self._joint_velocity = np.array([s[1] for s in states])
-        self._joint_effort = np.array([s[3] for s in states])
+        self._joint_position, self._joint_velocity, self._joint_effort = self._joint_arrays(
+            self._servo
+        )
         linear, angular = client.getBaseVelocity(self.robot)
         self._linear = np.asarray(linear, dtype=float)
         self._angular = np.asarray(angular, dtype=float)
@@ -484,7 +484,11 @@ class AmosSimulation:
     def spring_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The passive tibia springs (``SPRING_JOINT_NAMES`` order): extension (m, positive =
         longer), its rate (m/s) and the force applied to it in the last physics step (N)."""
-        states = self._client.getJointStates(self.robot, self._spring)
+        return self._joint_arrays(self._spring)
+
+    def _joint_arrays(self, joints: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and applied motor force or torque of the PyBullet ``joints``."""
+        states = self._client.getJointStates(self.robot, joints)
         return (
             np.array([s[0] for s in states]),
             np.array([s[1] for s in states]),
