@@ -35,8 +35,6 @@ def _is_message(value: Any) -> bool:
 
 
 def _scalar(value: Any) -> str:
-    if isinstance(value, str):
-        return repr(value) if value == "" else value
     if isinstance(value, bool):
         return "true" if value else "false"
     return str(value)
