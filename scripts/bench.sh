@@ -9,11 +9,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-amos_prepare_run
-scratch="$(mktemp -d /tmp/amos-bench.XXXXXX)"
-trap 'rm -rf "$scratch"' EXIT
-export ROS_LOG_DIR="${ROS_LOG_DIR:-$scratch/ros_log}"
+amos_prepare_measurement bench
 export MPLBACKEND=Agg
-amos_say "bench: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 # In a process group of its own, so that Ctrl-C and SIGTERM reach it and it stops its nodes.
 amos_run_in_group python -m amos_bench.bench --launcher "$here/ros2run.sh" "$@"

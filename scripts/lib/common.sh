@@ -77,6 +77,18 @@ amos_prepare_offline() {
   export MPLBACKEND=Agg
 }
 
+# What a measuring script needs (bench.sh, soak.sh; NAME names it): amos_prepare_run, the node
+# logs in a temporary folder removed on exit (unless ROS_LOG_DIR is set), and a line saying the
+# conditions of the measurement.
+amos_prepare_measurement() {
+  local name="$1"
+  amos_prepare_run
+  AMOS_SCRATCH="$(mktemp -d "/tmp/amos-$name.XXXXXX")"
+  trap 'rm -rf "$AMOS_SCRATCH"' EXIT
+  export ROS_LOG_DIR="${ROS_LOG_DIR:-$AMOS_SCRATCH/ros_log}"
+  amos_say "$name: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+}
+
 # Seconds a process group gets to end after the signal that stops it, before SIGKILL
 # (beyond the 10 s a node gives its own teardown: amos_common.lifecycle.STOP_TIMEOUT_S).
 AMOS_GROUP_STOP_TIMEOUT_S=15
