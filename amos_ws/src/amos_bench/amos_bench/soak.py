@@ -63,7 +63,7 @@ from sensor_msgs.msg import JointState
 from amos_bench import bridge, common
 from amos_bench.common import CONTROLLER, MemoryLog, private_namespace
 from amos_bench.tick import tick_statistics
-from amos_bench.usage import UsageLog, resident_mb, slope_per_hour
+from amos_bench.usage import UsageLog, least_squares_slope, resident_mb
 
 #: Realtime: the window starts this long after the first tick (imports, first attack's set-up).
 WARMUP_S = 10.0
@@ -429,9 +429,8 @@ def _growth_per_100_attacks(points: list[dict[str, Any]]) -> dict[str, float | N
     growth = {}
     for name in names:
         pairs = [(p["attacks"], p["rss_mb"][name]) for p in points if name in p["rss_mb"]]
-        # slope_per_hour scales by 3600: with attacks for seconds, undo it and take 100.
-        slope = slope_per_hour([a for a, _ in pairs], [r for _, r in pairs])
-        growth[name] = None if slope is None else round(slope / 3600.0 * 100.0, 3)
+        slope = least_squares_slope([a for a, _ in pairs], [r for _, r in pairs])
+        growth[name] = None if slope is None else round(slope * 100.0, 3)
     return growth
 
 

@@ -43,13 +43,19 @@ def resident_mb(pid: int) -> float | None:
     return largest_status_mb(pid, "VmRSS:")
 
 
+def least_squares_slope(xs: Sequence[float], ys: Sequence[float]) -> float | None:
+    """Least-squares slope of ``ys`` over ``xs`` (None with fewer than 2 distinct xs)."""
+    x = np.asarray(xs, dtype=float)
+    y = np.asarray(ys, dtype=float)
+    if x.size < 2 or np.ptp(x) <= 0.0:
+        return None
+    return float(np.polyfit(x, y, 1)[0])
+
+
 def slope_per_hour(times_s: Sequence[float], values: Sequence[float]) -> float | None:
     """Least-squares slope of ``values`` over ``times_s``, per hour (None with < 2 points)."""
-    t = np.asarray(times_s, dtype=float)
-    y = np.asarray(values, dtype=float)
-    if t.size < 2 or np.ptp(t) <= 0.0:
-        return None
-    return float(np.polyfit(t, y, 1)[0] * _SECONDS_PER_HOUR)
+    slope = least_squares_slope(times_s, values)
+    return None if slope is None else slope * _SECONDS_PER_HOUR
 
 
 @dataclass
