@@ -56,9 +56,9 @@ ROS_PACKAGES = {
 }
 
 
-#: The repository's test rig (tests/amos_testing.py), which some package tests use: not a
-#: dependency a package could declare.
-TEST_RIG = {"amos_testing"}
+#: The repository's test rig (tests/amos_testing.py, tests/scenario_timeline.py), which some
+#: package tests use: not a dependency a package could declare.
+TEST_RIG = {"amos_testing", "scenario_timeline"}
 
 
 def _imports(path: Path) -> set[str]:
