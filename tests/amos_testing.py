@@ -149,6 +149,10 @@ def environment(**changes: str | None) -> dict[str, str]:
     return env
 
 
+#: Seconds :func:`query` waits for an answer before it sends its request again.
+QUERY_RESEND_S = 5.0
+
+
 def unique_namespace(prefix: str = "amos_test") -> str:
     """A namespace no other test (or test run) uses: nodes in it see only each other's topics."""
     return f"/{prefix}_{os.getpid()}_{next(_counter)}_{uuid.uuid4().hex[:6]}"
@@ -269,6 +273,24 @@ def connect(graph, probe, inputs: list[str], outputs: dict[str, type]) -> dict[s
     for topic in outputs:
         probe.wait_for_publishers(topic)
     return recorded
+
+
+def query(graph: Graph, client: Any, request: Any, timeout_s: float = 60.0) -> Any:
+    """The answer of ``client``'s service to ``request``, which may be sent more than once (a
+    query: it must change nothing). The client can see the service ready before the server has
+    matched the client's response reader, and a response sent then is lost (seen once in CI:
+    no answer in 60 s); so the request is sent again every QUERY_RESEND_S until one answers."""
+    deadline = time.monotonic() + timeout_s
+    graph.spin_until(client.service_is_ready, timeout_s)
+    while True:
+        future = client.call_async(request)
+        try:
+            graph.spin_until(future.done, min(QUERY_RESEND_S, max(deadline - time.monotonic(), 0)))
+            return future.result()
+        except AssertionError:
+            client.remove_pending_request(future)
+            if time.monotonic() > deadline:
+                raise AssertionError(f"no answer from {client.srv_name} in {timeout_s} s") from None
 
 
 def set_parameter(

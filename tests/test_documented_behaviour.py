@@ -12,7 +12,7 @@ import pytest
 from ament_index_python.packages import get_package_share_directory
 from amos_common.names import Topics
 from amos_learning.ico_node import IcoNode
-from amos_testing import ROOT, ico_outputs, send_tick
+from amos_testing import ROOT, ico_outputs, query, send_tick
 from amos_tools import paramdoc
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
@@ -50,11 +50,9 @@ def test_each_node_starts_with_its_installed_params_file_at_the_documented_defau
     client = probe.create_client(
         GetParameters, f"{graph.namespace}/{entry.executable}/get_parameters"
     )
-    graph.spin_until(client.service_is_ready, timeout_s=60)
     names = [spec.name for spec in entry.specs]
-    future = client.call_async(GetParameters.Request(names=names))
-    graph.spin_until(future.done)
-    values = [parameter_value_to_python(v) for v in future.result().values]
+    answer = query(graph, client, GetParameters.Request(names=names))
+    values = [parameter_value_to_python(v) for v in answer.values]
     wrong = {
         spec.name: value
         for spec, value in zip(entry.specs, values)

@@ -22,7 +22,7 @@ from amos_experiment.node_launch import PACKAGES
 from amos_experiment.recorder_node import RecorderNode
 from amos_experiment.run_experiment import CONTROLLER_TOPICS
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
-from amos_testing import Graph, NodeProcess
+from amos_testing import Graph, NodeProcess, query
 from sensor_msgs.msg import JointState
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
@@ -124,10 +124,7 @@ def answer_from_every_controller_node(graph: Graph, probe) -> None:
         client = probe.create_client(
             ListParameters, f"{graph.namespace}/{executable}/list_parameters"
         )
-        graph.spin_until(lambda c=client: c.service_is_ready(), 60)
-        future = client.call_async(ListParameters.Request())
-        graph.spin_until(future.done, 60)
-        assert future.result() is not None, executable
+        assert query(graph, client, ListParameters.Request()) is not None, executable
 
 
 @pytest.fixture(scope="module")
