@@ -140,6 +140,14 @@ def test_slope_per_hour_is_the_least_squares_slope() -> None:
     assert slope_per_hour([0.0], [1.0]) is None
 
 
+def test_slope_per_hour_fits_every_point_not_only_the_ends() -> None:
+    # Off a line, by hand: x = 0, 1, 2, 3 half-hours, y = 0, 2, 1, 3; the means are 1.5 and 1.5,
+    # Sxy = 2.25 - 0.25 - 0.25 + 2.25 = 4 and Sxx = 5, so 0.8 per half-hour = 1.6 per hour. The
+    # slope through the two end points alone would be 3 per 1.5 h = 2.0 per hour.
+    times_s = [0.0, 1800.0, 3600.0, 5400.0]
+    assert slope_per_hour(times_s, [0.0, 2.0, 1.0, 3.0]) == pytest.approx(1.6)
+
+
 @pytest.mark.graph
 @pytest.mark.slow
 def test_a_short_soak_learns_escapes_and_reports_every_node(tmp_path: Path) -> None:
