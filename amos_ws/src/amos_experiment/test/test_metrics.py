@@ -101,3 +101,18 @@ def test_no_cs_escape_gives_null_attacks_to_learn() -> None:
     )
     assert report["attacks_to_learn"] is None
     assert report["profile"] == "paper" and report["seed"] == 1
+
+
+def test_a_recording_with_a_gap_reports_the_ticks_it_lacks() -> None:
+    columns = synthetic_run([{"us_at": 5.0}])  # 12 s at 14 Hz: 168 rows, none missing
+    whole = summary(
+        columns, profile="escape", mu=0.35, seed=0, wall_time_s=12.0, escape_speed_m_s=ESCAPE
+    )
+    assert (whole["ticks_recorded"], whole["ticks_missing"]) == (168, 0)
+    # Rows 50 to 54 dropped: the span (167 ticks of 1/14 s) and the median tick stay, so 168
+    # rows are expected and 163 were recorded: 5 missing, by counting.
+    gap = {name: values[:50] + values[55:] for name, values in columns.items()}
+    report = summary(
+        gap, profile="escape", mu=0.35, seed=0, wall_time_s=12.0, escape_speed_m_s=ESCAPE
+    )
+    assert (report["ticks_recorded"], report["ticks_missing"]) == (163, 5)
