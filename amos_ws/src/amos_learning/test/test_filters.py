@@ -7,7 +7,13 @@ import math
 import numpy as np
 import pytest
 from amos_common.names import TICK_RATE_HZ
-from amos_learning.filters import Resonator, make_filter, resonator_coefficients
+from amos_learning.filters import (
+    DEFAULT_FILTER_HZ,
+    DEFAULT_FILTER_Q,
+    Resonator,
+    make_filter,
+    resonator_coefficients,
+)
 from amos_learning.ico import IcoLearner
 from amos_learning.window import delta_rho1, learning_window
 from hypothesis import given
@@ -88,6 +94,36 @@ def test_a_refused_input_leaves_the_filter_state_unchanged() -> None:
     with pytest.raises(ValueError):
         learner.step(0.5, 7.0)  # the US is valid, the CS is not: nothing may move
     assert learner.step(1.0, 1.0) == twin.step(1.0, 1.0)
+
+
+def filtered_by_the_closed_form(x: np.ndarray, f: float, q: float) -> np.ndarray:
+    """u[n] = K * sum_{k >= 1} h(k/rate) x[n - k], K = 1 / sum_{k >= 1} h(k/rate): the filter
+    as the module docstring defines it, computed by convolving with the authors' h (not by the
+    module's two-pole recursion)."""
+    ticks = np.arange(4000)  # h has died out long before (decay time Q/(pi f) = 0.38 s)
+    h = np.array([authors_h(k / TICK_RATE_HZ, f, q) for k in ticks])
+    return np.convolve(x, h)[: x.size] / h.sum()
+
+
+def test_the_resonator_filters_both_inputs_before_it_learns_and_drives_v() -> None:
+    # A 1 s CS from tick 20, a 2 s US from 0.5 s into it. Oracle: both inputs filtered by the
+    # closed form, then the rule d rho1 = mu * u1 * max(du0, 0), v = rho0 * u0 + rho1 * u1.
+    cs = np.zeros(120)
+    us = np.zeros(120)
+    cs[20:34] = 1.0
+    us[27:55] = 1.0
+    u0 = filtered_by_the_closed_form(us, DEFAULT_FILTER_HZ, DEFAULT_FILTER_Q)
+    u1 = filtered_by_the_closed_form(cs, DEFAULT_FILTER_HZ, DEFAULT_FILTER_Q)
+    rho1, expected_v = 0.0, []
+    for n in range(cs.size):
+        rho1 += MU * u1[n] * max(u0[n] - (u0[n - 1] if n else 0.0), 0.0)
+        expected_v.append(u0[n] + rho1 * u1[n])
+    learner = IcoLearner(mu=MU, rho1_max=math.inf)
+    learner.set_input_filter("resonator")
+    v = [learner.step(float(a), float(b)) for a, b in zip(us, cs)]
+    assert v == pytest.approx(expected_v, abs=1e-9)
+    assert learner.rho1 == pytest.approx(rho1, abs=1e-9)
+    assert 0.05 * MU < rho1 < MU  # a real, partial pairing: the oracle is not trivially 0
 
 
 # --- the learning window: a CS pulse at 0, a 2 s US pulse at T --------------------------------
