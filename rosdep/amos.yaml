@@ -23,3 +23,10 @@ python3-distributed-pip:
   ubuntu:
     pip:
       packages: [distributed]
+python3-dynamixel-sdk-pip:
+  debian:
+    pip:
+      packages: [dynamixel-sdk]
+  ubuntu:
+    pip:
+      packages: [dynamixel-sdk]
