@@ -27,22 +27,32 @@ def _frequency_and_amplitude(signal: np.ndarray, rate_hz: float = 14.0) -> tuple
 
 
 def test_faster_drive_raises_tc_frequency_and_amplitude(graph) -> None:
+    from amos_cpg.motor import LocomotionController
+
     graph.add(CpgNode)
     probe = graph.probe()
     commands = probe.record(Topics.JOINT_COMMANDS, JointState)
     probe.publisher(Topics.V, Float32)
     probe.wait_for_subscribers(Topics.V)
     probe.wait_for_publishers(Topics.JOINT_COMMANDS)
-    for _ in range(200):
-        send_tick(graph, probe, {Topics.V: 0.0}, commands)
-    for _ in range(200):
-        send_tick(graph, probe, {Topics.V: 1.0}, commands)
+    drive = [0.0] * 200 + [1.0] * 400
+    for v in drive:
+        send_tick(graph, probe, {Topics.V: v}, commands)
     assert all(list(c.name) == list(JOINT_NAMES) for c in commands)
+    # The node steps the controller with the v it received, unscaled: its commands are those of
+    # the pure LocomotionController (whose rhythm test_cpg.py checks) driven by the same v.
+    pure = LocomotionController()
+    expected = np.array([pure.step(v, None) for v in drive])
+    assert np.allclose([c.position for c in commands], expected, rtol=0.0, atol=1e-12)
     f_normal, a_normal = _frequency_and_amplitude(_tc_signal(commands[60:200]))
     f_fast, a_fast = _frequency_and_amplitude(_tc_signal(commands[260:]))
-    assert f_normal == pytest.approx(0.66, abs=0.06)
-    assert f_fast == pytest.approx(1.09, abs=0.08)
-    assert a_fast > 1.3 * a_normal
+    # docs/model.md's escape table: 0.66 Hz / 0.16 rad at v = 0, 1.09 Hz / 0.255 rad at v = 1.
+    # Over 24 periods the zero crossings give the frequency to one tick in 340 (0.3 %); v = 0.8
+    # would give 1.04 Hz and 0.247 rad.
+    assert f_normal == pytest.approx(0.66, abs=0.02)
+    assert f_fast == pytest.approx(1.09, abs=0.02)
+    assert a_normal == pytest.approx(0.16, abs=0.002)
+    assert a_fast == pytest.approx(0.255, abs=0.002)
 
 
 def test_unknown_profile_is_refused_and_paper_takes_effect_at_run_time(graph) -> None:
