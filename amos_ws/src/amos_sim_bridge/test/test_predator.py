@@ -72,6 +72,18 @@ def test_the_predator_gives_up_when_it_no_longer_closes_in(attacks: Timeline) ->
     closing_s = (QUICK.start_distance_m - QUICK.stop_distance_m) / QUICK.approach_speed_m_s
     assert approach_s == pytest.approx(closing_s + QUICK.give_up_after_s, abs=1.0)
     assert approach_s < QUICK.max_attack_s
+    tick_s = 1 / SimConfig().rate_hz
+    for attack in (1, 2):
+        # Closing in, as predator.py defines it: a new smallest distance by min_progress_m. The
+        # approach ends give_up_after_s after the last tick that closed in, to a tick (the
+        # timeline records the distance after the step the monitor saw).
+        ticks = np.flatnonzero(attacks.where("approach", attack))
+        smallest, last_progress_s = attacks.distance[ticks[0]], attacks.time[ticks[0]]
+        for k in ticks:
+            if attacks.distance[k] < smallest - QUICK.min_progress_m:
+                smallest, last_progress_s = attacks.distance[k], attacks.time[k]
+        ended_s = attacks.time[ticks[-1] + 1]
+        assert ended_s - last_progress_s == pytest.approx(QUICK.give_up_after_s, abs=1.5 * tick_s)
 
 
 def test_the_sound_is_on_only_while_approaching(attacks: Timeline) -> None:

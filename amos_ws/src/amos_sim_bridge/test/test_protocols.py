@@ -75,6 +75,17 @@ def test_pursuit_keeps_coming_at_a_slower_robot_until_it_is_caught() -> None:
     assert ending == "caught" and t == pytest.approx(75.0 + 2.5, abs=1.0)
 
 
+@pytest.mark.parametrize(("rule", "ending"), [("give_up", "gave_up"), ("pursuit", "caught")])
+def test_the_speaker_gives_up_exactly_give_up_after_s_after_it_last_closed_in(
+    rule: str, ending: str
+) -> None:
+    # By hand: the gap jumps from 1 m to the stand-off at t = 1 s (tick 14) and stays; that is
+    # the last progress, so the speaker stops at 1 + 2.5 = 3.5 s, tick 49, and not a tick before.
+    ticks = endings(rule, lambda t: 1.0 if t < 1.0 else 0.10, 10.0, give_up_after_s=2.5)
+    assert ticks[-1] == (3.5, ending)
+    assert all(e == "none" for _, e in ticks[:-1]) and len(ticks) == 49
+
+
 def test_pursuit_ends_when_the_robot_outruns_the_speaker_by_the_margin() -> None:
     def faster(t: float) -> float:  # 0.8 s closing to 0.9 m, then pulling away at 0.01 m/s
         return 1.0 - 0.125 * t if t < 0.8 else 0.9 + 0.01 * (t - 0.8)
