@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -68,6 +69,36 @@ def test_non_finite_rho1_is_not_saved(store: WeightStore, rho1: float) -> None:
     with pytest.raises(ValueError, match="finite"):
         store.save(rho1)
     assert store.load().rho1 == 0.35
+
+
+def test_save_syncs_the_data_then_the_rename_into_the_directory(
+    store: WeightStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # POSIX makes a rename durable only once its directory is synced (fsync(2)): the file's data
+    # must reach the disk before the rename, and the directory after it, or a power cut can
+    # bring back the old weight.
+    events: list[tuple[str, object]] = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(descriptor: int) -> None:
+        status = os.fstat(descriptor)
+        what = "directory" if stat.S_ISDIR(status.st_mode) else "file"
+        events.append((what, (status.st_dev, status.st_ino)))
+        real_fsync(descriptor)
+
+    def replace(source: object, target: object) -> None:
+        events.append(("replace", None))
+        real_replace(source, target)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", replace)
+    store.save(0.35)
+    monkeypatch.undo()
+    folder = os.stat(store.path.parent)
+    assert [what for what, _ in events] == ["file", "replace", "directory"]
+    assert events[-1][1] == (folder.st_dev, folder.st_ino), "the folder of the weight file"
+    saved = os.stat(store.path)
+    assert events[0][1] == (saved.st_dev, saved.st_ino), "the data now under the file's name"
 
 
 @pytest.mark.parametrize("failing_call", ["replace", "fsync"])
