@@ -25,6 +25,7 @@ from amos_common.diagnostics import (
     Report,
     counts_report,
 )
+from amos_common.joint_command import CommandRefusedError, checked_command
 from amos_common.lifecycle import run_node
 from amos_common.names import (
     ATTACK_ENDINGS,
@@ -63,9 +64,6 @@ except ImportError:
 MODES = ("realtime", "lockstep")
 #: How often the lockstep watchdog and the start-up check run (wall clock).
 WATCHDOG_PERIOD_S = 0.02
-#: Commanded positions beyond a joint limit by at most this much are clipped to it (rounding);
-#: farther out the command is refused as garbage.
-LIMIT_TOLERANCE_RAD = 0.1
 
 
 PARAMETERS: tuple[ParamSpec, ...] = (
@@ -146,8 +144,6 @@ class SimBridgeNode(Node):
             world=self.params["world"],
         )
         self._period = 1.0 / self.params["rate_hz"]
-        self._joint_index = {name: i for i, name in enumerate(JOINT_NAMES)}
-        self._lower, self._upper = self.sim.joint_limits()
         self._command = self.sim.standing_posture()
         self._last_command_time = -math.inf
         self._holding_safe = False
@@ -245,28 +241,11 @@ class SimBridgeNode(Node):
         )
 
     def _validated_command(self, message: JointState) -> np.ndarray | None:
-        if not message.name:
-            return self._refuse("no joint names")
-        if len(message.name) != len(message.position):
-            return self._refuse(f"{len(message.name)} names but {len(message.position)} positions")
-        unknown = [n for n in message.name if n not in self._joint_index]
-        if unknown:
-            return self._refuse(f"unknown joint names {unknown[:5]}")
-        if len(set(message.name)) != len(message.name):
-            return self._refuse("duplicate joint names")
-        target = self._command.copy()
-        positions = np.asarray(message.position, dtype=float)
-        if not np.all(np.isfinite(positions)):
-            return self._refuse("non-finite positions")
-        index = [self._joint_index[name] for name in message.name]
-        outside = (positions < self._lower[index] - LIMIT_TOLERANCE_RAD) | (
-            positions > self._upper[index] + LIMIT_TOLERANCE_RAD
-        )
-        if np.any(outside):
-            names = [name for name, out in zip(message.name, outside) if out]
-            return self._refuse(f"positions far beyond the limits of {names[:5]}")
-        target[index] = positions
-        return target
+        try:
+            target = checked_command(message.name, message.position, self._command)
+        except CommandRefusedError as error:
+            return self._refuse(str(error))
+        return np.asarray(target, dtype=float)
 
     def _refuse(self, reason: str) -> None:
         self._events.add("commands_refused")
