@@ -1,18 +1,28 @@
-"""The AMOS node graph: ros2 launch amos_bringup amos.launch.py [mode:=realtime|lockstep]
-[namespace:=amos] [predator:=true|false] [use_sim_time:=true|false] [composed:=false|true]
+"""The AMOS node graph: ros2 launch amos_bringup amos.launch.py [robot:=sim|hardware]
+[mode:=realtime|lockstep] [namespace:=amos] [predator:=true|false] [use_sim_time:=true|false]
+[composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000]
 
-Starts preprocess_node, ico_node, cpg_node and sim_bridge_node, each with its package's params
-file (share/<pkg>/config/<pkg>.yaml); with composed:=true the three controller nodes run in one
-process (amos_bringup's amos_controller) with the same files. The controller nodes take the
-simulation's /clock when use_sim_time is true (the default), so every stamp of the graph is
-simulated time; the bridge is that clock. Ctrl-C stops them all.
+Starts preprocess_node, ico_node and cpg_node, each with its package's params file
+(share/<pkg>/config/<pkg>.yaml), and the robot: with robot:=sim (the default) sim_bridge_node,
+whose /clock the controller takes when use_sim_time is true (the default); with robot:=hardware
+hardware_bridge_node on the servo bus at port:= and baud_rate:=, the controller on the wall
+clock (use_sim_time is then false whatever it is set to) and no simulator in any process; the
+robot stays limp until its ~/torque_on service is called. With composed:=true the three
+controller nodes run in one process (amos_bringup's amos_controller) with the same files.
+Ctrl-C stops them all; the hardware bridge turns torque off first.
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition, UnlessCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import (
+    EqualsSubstitution,
+    LaunchConfiguration,
+    PathJoinSubstitution,
+    PythonExpression,
+)
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 #: (package, executable) of the controller, in the order of the data flow.
@@ -22,6 +32,7 @@ CONTROLLER = (
     ("amos_cpg", "cpg_node"),
 )
 BRIDGE = ("amos_sim_bridge", "sim_bridge_node")
+HARDWARE_BRIDGE = ("amos_hardware", "hardware_bridge_node")
 #: The three controller nodes in one process (composed:=true).
 COMPOSED = ("amos_bringup", "amos_controller")
 
@@ -46,6 +57,18 @@ def _node(
 
 def generate_launch_description() -> LaunchDescription:
     arguments = [
+        DeclareLaunchArgument(
+            "robot",
+            default_value="sim",
+            choices=["sim", "hardware"],
+            description="sim: the PyBullet AMOS; hardware: the servo bus (hardware_bridge_node)",
+        ),
+        DeclareLaunchArgument(
+            "port", default_value="/dev/ttyUSB0", description="robot:=hardware: the servo bus"
+        ),
+        DeclareLaunchArgument(
+            "baud_rate", default_value="1000000", description="robot:=hardware: the bus rate"
+        ),
         DeclareLaunchArgument(
             "mode",
             default_value="realtime",
@@ -74,7 +97,19 @@ def generate_launch_description() -> LaunchDescription:
             description="the three controller nodes in one process (amos_controller)",
         ),
     ]
-    sim_time = {"use_sim_time": LaunchConfiguration("use_sim_time")}
+    hardware = EqualsSubstitution(LaunchConfiguration("robot"), "hardware")
+    # On hardware there is no /clock: the controller runs on the wall clock.
+    sim_time = {
+        "use_sim_time": PythonExpression(
+            [
+                "'",
+                LaunchConfiguration("use_sim_time"),
+                "' == 'true' and '",
+                LaunchConfiguration("robot"),
+                "' != 'hardware'",
+            ]
+        )
+    }
     composed = LaunchConfiguration("composed")
     nodes = [
         _node(package, executable, sim_time, condition=UnlessCondition(composed))
@@ -89,6 +124,17 @@ def generate_launch_description() -> LaunchDescription:
                 "mode": LaunchConfiguration("mode"),
                 "scenario.enabled": LaunchConfiguration("predator"),
             },
+            condition=UnlessCondition(hardware),
+        )
+    )
+    nodes.append(
+        _node(
+            *HARDWARE_BRIDGE,
+            {
+                "port": LaunchConfiguration("port"),
+                "baud_rate": ParameterValue(LaunchConfiguration("baud_rate"), value_type=int),
+            },
+            condition=IfCondition(hardware),
         )
     )
     return LaunchDescription([*arguments, *nodes])

@@ -36,6 +36,15 @@ _TYPES = {
 }
 
 
+def is_integer_array(value: Any) -> bool:
+    """A tuple default of integers declares an integer array parameter (others: doubles)."""
+    return (
+        isinstance(value, tuple)
+        and bool(value)
+        and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+    )
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     """One declared parameter: its default, meaning, unit, range and mutability."""
@@ -56,8 +65,13 @@ class ParamSpec:
         text = self.description + (f" [{self.unit}]" if self.unit else "")
         if self.choices:
             text += f" (one of: {', '.join(self.choices)})"
+        kind_code = (
+            ParameterType.PARAMETER_INTEGER_ARRAY
+            if is_integer_array(self.default)
+            else _TYPES[kind]
+        )
         descriptor = ParameterDescriptor(
-            name=self.name, type=_TYPES[kind], description=text, read_only=self.read_only
+            name=self.name, type=kind_code, description=text, read_only=self.read_only
         )
         bounded = self.minimum is not None or self.maximum is not None
         if bounded and self.nan_means_unset:
@@ -106,6 +120,8 @@ class ParamSpec:
         return None
 
     def _check_array(self, value: Any) -> str | None:
+        if is_integer_array(self.default) and not is_integer_array(value):
+            return f"{self.name} must be a non-empty list of integers, got {value!r}"
         try:
             numbers = [float(v) for v in value]
         except (TypeError, ValueError):
@@ -191,6 +207,11 @@ def _normalised(spec: ParamSpec, value: Any) -> Any:
     kind = type(spec.default)
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
+    if kind is tuple and is_integer_array(spec.default) and not isinstance(value, str):
+        try:
+            return tuple(value)
+        except TypeError:
+            return value
     if kind is tuple and value is not None and not isinstance(value, str):
         try:
             return tuple(float(v) for v in value)

@@ -363,14 +363,16 @@ class ServoBus:
         """Goal Position = Present Position on ``ids`` (before torque comes on: no jump)."""
         self._sync_write(GOAL_POSITION, {i: states[i].position for i in ids if i in states})
 
+    def clear_watchdog(self, ids: Sequence[int]) -> None:
+        """Bus Watchdog 0 on ``ids``: off, and a tripped one (0xFF) cleared."""
+        self._sync_write(BUS_WATCHDOG, dict.fromkeys(ids, 0))
+
     def arm_watchdog(self, ids: Sequence[int], period_s: float) -> list[int]:
-        """Clear a tripped Bus Watchdog (write 0), then arm it with ``period_s`` on ``ids``;
-        returns the IDs that refused."""
+        """Arm the Bus Watchdog with ``period_s`` on ``ids``; returns the IDs that refused."""
         units = max(1, min(127, round(period_s / BUS_WATCHDOG_UNIT_S)))
         failed = []
         for dxl_id in ids:
             try:
-                self._write(dxl_id, BUS_WATCHDOG, 0)
                 self._write(dxl_id, BUS_WATCHDOG, units)
             except ServoRefusedError:
                 failed.append(dxl_id)

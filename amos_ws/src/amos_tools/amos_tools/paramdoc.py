@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from amos_common.parameters import ParamSpec
+from amos_common.parameters import ParamSpec, is_integer_array
 
 PARAMETERS_DOC = Path("docs") / "parameters.md"
 
@@ -40,6 +40,7 @@ def nodes() -> list[NodeParameters]:
     """Every node of the graph with its declared parameters, in the order of the data flow."""
     from amos_cpg import cpg_node
     from amos_experiment import recorder_node
+    from amos_hardware import hardware_bridge_node
     from amos_learning import ico_node
     from amos_preprocess import preprocess_node
     from amos_sim_bridge import sim_bridge_node
@@ -52,6 +53,7 @@ def nodes() -> list[NodeParameters]:
             ("amos_cpg", "cpg_node", cpg_node),
             ("amos_sim_bridge", "sim_bridge_node", sim_bridge_node),
             ("amos_experiment", "recorder_node", recorder_node),
+            ("amos_hardware", "hardware_bridge_node", hardware_bridge_node),
         )
     ]
 
@@ -62,6 +64,8 @@ def yaml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, str):
         return "'" + value.replace("'", "''") + "'"
+    if is_integer_array(value):
+        return "[" + ", ".join(str(v) for v in value) + "]"
     if isinstance(value, tuple):
         return "[" + ", ".join(yaml_value(float(v)) for v in value) + "]"
     if isinstance(value, float):
@@ -90,6 +94,8 @@ def _range(spec: ParamSpec) -> str:
 
 
 def _type(spec: ParamSpec) -> str:
+    if is_integer_array(spec.default):
+        return "int[]"
     return {bool: "bool", int: "int", float: "double", str: "string", tuple: "double[]"}[
         type(spec.default)
     ]
