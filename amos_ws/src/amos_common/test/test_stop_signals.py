@@ -34,17 +34,26 @@ def _run_script(script: str, *args: str) -> subprocess.CompletedProcess:
 
 NODE_THAT_SIGNALS_ITSELF = textwrap.dedent(
     """
-    import os, signal, sys, time
-    from amos_common.lifecycle import run_node
+    import os, signal, sys
+    from amos_common.lifecycle import StopSignals, run_node
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions, get_current_signal_handlers_options
     from std_msgs.msg import Float32
     from std_srvs.srv import Trigger
 
     class SignalledWhileBuilt(Node):
         def __init__(self):
             super().__init__("signalled_while_built", namespace=sys.argv[2])
-            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
-            time.sleep(0.5)  # time enough for any handler thread to shut the context down
+            signum = getattr(signal, sys.argv[1])
+            os.kill(os.getpid(), signum)
+            # os.kill runs the Python handler before it returns: StopSignals has the signal now.
+            handler = signal.getsignal(signum)
+            assert isinstance(getattr(handler, "__self__", None), StopSignals), handler
+            assert handler.__self__.received == signum
+            # No rclpy handler is installed, so no handler thread can shut the context down
+            # later (what a sleep here used to give time for); the context is up.
+            assert get_current_signal_handlers_options() == SignalHandlerOptions.NO
+            assert self.context.ok()
             for index in range(10):
                 self.create_subscription(Float32, f"in{index}", lambda message: None, 10)
                 self.create_publisher(Float32, f"out{index}", 10)
