@@ -11,15 +11,18 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
-from amos_common.names import TICK_RATE_HZ, Topics
+from amos_common.names import TICK_RATE_HZ, WARN_THROTTLE_S, Topics
 from amos_common.robot import JOINT_LIMITS, JOINT_NAMES
 from amos_cpg.cpg_node import CpgNode
 from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
 from amos_testing import Commander, connect, ico_outputs, send_tick, start_bridge
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32
 
@@ -27,9 +30,6 @@ pytestmark = [pytest.mark.reliability, pytest.mark.graph]
 
 #: Bad messages sent in a row: far more than the warnings a throttled node may log for them.
 BAD_COUNT = 50
-#: At most this many warning lines for BAD_COUNT bad messages (one per throttle period; the
-#: messages take well under a second, so one is expected).
-MAX_WARNINGS = 5
 BURST = 100
 LOWER = np.array([JOINT_LIMITS[name][0] for name in JOINT_NAMES])
 UPPER = np.array([JOINT_LIMITS[name][1] for name in JOINT_NAMES])
@@ -47,16 +47,47 @@ def warnings_of(log: str, node: str, text: str) -> list[str]:
     return [line for line in lines if line.startswith("[WARN]") and node in line and text in line]
 
 
-def assert_throttled_warning(log: str, node: str, text: str) -> None:
+@contextmanager
+def timed() -> Iterator[list[float]]:
+    """The seconds the ``with`` block took (appended to the yielded list when it ends), on the
+    clock rclpy's log throttle reads: the system clock (rclpy.clock.Clock() in
+    rclpy.impl.rcutils_logger)."""
+    span: list[float] = []
+    start = time.time()
+    try:
+        yield span
+    finally:
+        span.append(time.time() - start)
+
+
+def most_throttled_warnings(seconds: float, throttle_s: float = WARN_THROTTLE_S) -> int:
+    """The most lines a warning throttled to one per ``throttle_s`` can log within ``seconds``:
+    the first at once, each later one at least ``throttle_s`` after the one before."""
+    return 1 + math.floor(seconds / throttle_s)
+
+
+def assert_throttled_warning(log: str, node: str, text: str, seconds: float) -> None:
+    """``text`` warned at least once, and no more often than the throttle allows in the
+    ``seconds`` the bad input took (so the check holds on a machine of any speed)."""
     lines = warnings_of(log, node, text)
-    assert 1 <= len(lines) <= MAX_WARNINGS, (
-        f"{len(lines)} warnings '{text}' of {node} for {BAD_COUNT} bad messages:\n{log}"
+    most = most_throttled_warnings(seconds)
+    assert 1 <= len(lines) <= most, (
+        f"{len(lines)} warnings '{text}' of {node} for {BAD_COUNT} bad messages in {seconds:.1f} s"
+        f" (at most {most}):\n{log}"
     )
 
 
-def spin_for(graph, seconds: float) -> None:
-    until = time.monotonic() + seconds
-    graph.spin_until(lambda: time.monotonic() > until, timeout_s=seconds + 5)
+def spin_through_diagnostics_reports(graph, reports: list, node: str, count: int = 2) -> None:
+    """Spin until ``node`` has published ``count`` more /diagnostics reports (one a second by a
+    timer of its own): the node's timers ran a full period, in which a node that made up ticks
+    on a timer would have published one. ``reports`` records /diagnostics."""
+    full_name = f"{graph.namespace}/{node}"
+
+    def of_node() -> int:
+        return sum(1 for r in reports if any(s.name == full_name for s in r.status))
+
+    target = of_node() + count
+    graph.spin_until(lambda: of_node() >= target, timeout_s=10 * count)
 
 
 def spin_until_quiet(graph, messages: list, quiet_s: float = 0.3, timeout_s: float = 10) -> None:
@@ -92,11 +123,13 @@ def test_preprocess_refuses_bad_readings_of_each_sensor_with_its_own_throttled_w
     for _ in range(10):
         send_tick(graph, probe, {Topics.AW: 0.9, Topics.IR7: 0.0}, out[Topics.US])
     assert out[Topics.CS][-1].data == 1.0
-    for raw in bad_values(BAD_COUNT, 1.0):
-        send_tick(graph, probe, {Topics.AW: raw, Topics.IR7: 0.0}, out[Topics.US])
+    with timed() as aw_s:
+        for raw in bad_values(BAD_COUNT, 1.0):
+            send_tick(graph, probe, {Topics.AW: raw, Topics.IR7: 0.0}, out[Topics.US])
     # Right after AW, IR7 goes bad too: its warning must not be hidden by AW's.
-    for raw in bad_values(BAD_COUNT, 1.0):
-        send_tick(graph, probe, {Topics.AW: 0.9, Topics.IR7: raw}, out[Topics.US])
+    with timed() as ir7_s:
+        for raw in bad_values(BAD_COUNT, 1.0):
+            send_tick(graph, probe, {Topics.AW: 0.9, Topics.IR7: raw}, out[Topics.US])
     cs = [m.data for m in out[Topics.CS]]
     us = [m.data for m in out[Topics.US]]
     assert len(cs) == len(us) == 10 + 2 * BAD_COUNT  # once per tick, none lost
@@ -104,8 +137,8 @@ def test_preprocess_refuses_bad_readings_of_each_sensor_with_its_own_throttled_w
     assert cs[10:] == [1.0] * 2 * BAD_COUNT  # the last good AW (0.9) held, CS stays on
     assert us == [0.0] * len(us)  # garbage on IR7 never fakes an object behind the robot
     log = capfd.readouterr().err
-    assert_throttled_warning(log, "preprocess_node", "aw reading refused")
-    assert_throttled_warning(log, "preprocess_node", "ir7 reading refused")
+    assert_throttled_warning(log, "preprocess_node", "aw reading refused", aw_s[0])
+    assert_throttled_warning(log, "preprocess_node", "ir7 reading refused", ir7_s[0])
     # Still answers good input: an object close behind switches the US on.
     for _ in range(10):
         send_tick(graph, probe, {Topics.AW: 0.0, Topics.IR7: 0.9}, out[Topics.US])
@@ -116,6 +149,7 @@ def test_preprocess_survives_bursts_a_tenfold_rate_and_silence(graph) -> None:
     graph.add(PreprocessNode)
     probe = graph.probe()
     out = connect(graph, probe, [Topics.AW, Topics.IR7], {Topics.CS: Float32, Topics.US: Float32})
+    reports = probe.record(Topics.DIAGNOSTICS, DiagnosticArray)
     aw, ir7 = probe.publisher(Topics.AW, Float32), probe.publisher(Topics.IR7, Float32)
     # A burst on one topic: the joiner keeps the newest and computes one tick.
     for _ in range(BURST):
@@ -139,13 +173,14 @@ def test_preprocess_survives_bursts_a_tenfold_rate_and_silence(graph) -> None:
     graph.spin_until(lambda: len(out[Topics.US]) >= before + 70)
     # Silence publishes nothing (no made-up ticks) ...
     count = len(out[Topics.US])
-    spin_for(graph, 0.5)
+    spin_through_diagnostics_reports(graph, reports, "preprocess_node")
     assert len(out[Topics.US]) == count
     for topic in (Topics.CS, Topics.US):
         assert {m.data for m in out[topic]} <= {0.0, 1.0}
-    # ... and the next tick is answered as usual.
+    # ... and the next tick is answered as usual, once per tick.
     for _ in range(10):
         send_tick(graph, probe, {Topics.AW: 0.9, Topics.IR7: 0.0}, out[Topics.US])
+    assert len(out[Topics.US]) == count + 10
     assert out[Topics.CS][-1].data == 1.0 and out[Topics.US][-1].data == 0.0
 
 
@@ -164,21 +199,23 @@ def test_ico_refuses_bad_cs_and_us_with_throttled_warnings_and_rho1_unchanged(gr
     for _ in range(3):
         send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
     # Garbage US while the CS is on: an onset must not be made up from it.
-    for value in bad_values(BAD_COUNT, 1.0):
-        send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: value}, out[Topics.V])
+    with timed() as us_s:
+        for value in bad_values(BAD_COUNT, 1.0):
+            send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: value}, out[Topics.V])
     # Garbage CS with the US off, then together with a real US onset: a tick whose CS was
     # refused is not learned from (the weight is never unlearned, so a guess must not teach it).
-    for value in bad_values(BAD_COUNT, 1.0):
-        send_tick(graph, probe, {Topics.CS: value, Topics.US: 0.0}, out[Topics.V])
-    send_tick(graph, probe, {Topics.CS: math.nan, Topics.US: 1.0}, out[Topics.V])
+    with timed() as cs_s:
+        for value in bad_values(BAD_COUNT, 1.0):
+            send_tick(graph, probe, {Topics.CS: value, Topics.US: 0.0}, out[Topics.V])
+        send_tick(graph, probe, {Topics.CS: math.nan, Topics.US: 1.0}, out[Topics.V])
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V])
     assert set(ico_settle(graph, out)) == {0.0}
     v = [m.data for m in out[Topics.V]]
     assert len(v) == 3 + 2 * BAD_COUNT + 2
     assert all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in v)
     log = capfd.readouterr().err
-    assert_throttled_warning(log, "ico_node", "us refused")
-    assert_throttled_warning(log, "ico_node", "cs refused")
+    assert_throttled_warning(log, "ico_node", "us refused", us_s[0])
+    assert_throttled_warning(log, "ico_node", "cs refused", cs_s[0])
     # Good input afterwards: a paired onset is learned as usual.
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, out[Topics.V])
     send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, out[Topics.V])
@@ -236,11 +273,12 @@ def test_cpg_refuses_bad_v_with_a_throttled_warning_and_keeps_commands_in_limits
     commands = cpg_connect(graph, probe)
     for _ in range(20):
         send_tick(graph, probe, {Topics.V: 1.0}, commands)
-    for value in bad_values(BAD_COUNT, 10.0):
-        send_tick(graph, probe, {Topics.V: value}, commands)
+    with timed() as bad_s:
+        for value in bad_values(BAD_COUNT, 10.0):
+            send_tick(graph, probe, {Topics.V: value}, commands)
     assert len(commands) == 20 + BAD_COUNT  # every tick answered, holding the last good v
     assert_commands_safe(commands)
-    assert_throttled_warning(capfd.readouterr().err, "cpg_node", "v refused")
+    assert_throttled_warning(capfd.readouterr().err, "cpg_node", "v refused", bad_s[0])
     # Still answers good input, and keeps oscillating.
     for _ in range(20):
         send_tick(graph, probe, {Topics.V: 0.0}, commands)
@@ -253,6 +291,7 @@ def test_cpg_survives_bursts_a_tenfold_rate_and_silence(graph) -> None:
     graph.add(CpgNode)
     probe = graph.probe()
     commands = cpg_connect(graph, probe)
+    reports = probe.record(Topics.DIAGNOSTICS, DiagnosticArray)
     v = probe.publisher(Topics.V, Float32)
     for i in range(BURST):
         v.publish(Float32(data=(9.9, -9.9, 1.0, 0.0)[i % 4]))
@@ -260,7 +299,7 @@ def test_cpg_survives_bursts_a_tenfold_rate_and_silence(graph) -> None:
     at_tenfold_rate(graph, 70, lambda i: v.publish(Float32(data=(9.9, -9.9)[i % 2])))
     graph.spin_until(lambda: len(commands) == BURST + 70)
     count = len(commands)
-    spin_for(graph, 0.5)
+    spin_through_diagnostics_reports(graph, reports, "cpg_node")
     assert len(commands) == count  # silence: no made-up ticks
     send_tick(graph, probe, {Topics.V: 0.5}, commands)
     assert len(commands) == count + 1
@@ -307,15 +346,16 @@ def test_sim_bridge_refuses_bad_commands_with_a_throttled_warning_and_never_appl
             return BAD_COMMANDS[(tick - phase["bad_from"]) % len(BAD_COMMANDS)]
         return GOOD
 
-    commander = Commander(probe, script)
-    graph.spin_until(lambda: commander.tick >= phase["bad_from"] + 1, timeout_s=30)
-    assert bridge.sim.joint_command()[JOINT_NAMES.index("TR1")] == pytest.approx(0.3)
-    graph.spin_until(lambda: commander.tick >= phase["good_from"], timeout_s=60)
+    with timed() as bad_s:  # from before the first bad command to after the last one is taken
+        commander = Commander(probe, script)
+        graph.spin_until(lambda: commander.tick >= phase["bad_from"] + 1, timeout_s=30)
+        assert bridge.sim.joint_command()[JOINT_NAMES.index("TR1")] == pytest.approx(0.3)
+        graph.spin_until(lambda: commander.tick >= phase["good_from"] + 1, timeout_s=60)
     # Lockstep kept ticking on refused commands; none was applied, and refused commands do not
     # count as a live controller: the robot went back to the standing posture.
     assert np.all(bridge.sim.joint_command() == bridge.sim.standing_posture())
     log = capfd.readouterr().err
-    assert_throttled_warning(log, "sim_bridge_node", "joint command refused")
+    assert_throttled_warning(log, "sim_bridge_node", "joint command refused", bad_s[0])
     assert warnings_of(log, "sim_bridge_node", "holding the standing posture")
     # Good commands again are applied.
     graph.spin_until(lambda: commander.tick >= phase["good_from"] + 3, timeout_s=30)
@@ -332,12 +372,14 @@ def test_sim_bridge_survives_silence_and_a_burst_of_commands_in_lockstep(graph, 
     def script(tick: int) -> JointState | None:
         return None if silent["from"] <= tick < silent["to"] else GOOD
 
-    commander = Commander(probe, script)
-    graph.spin_until(lambda: commander.tick >= silent["to"] + 5, timeout_s=30)
+    with timed() as run_s:
+        commander = Commander(probe, script)
+        graph.spin_until(lambda: commander.tick >= silent["to"] + 5, timeout_s=30)
     log = capfd.readouterr().err
     # Lockstep stepped on after each timeout, warning once per throttle period, and held the
     # standing posture; the answers that came back were applied again.
-    assert 1 <= len(warnings_of(log, "sim_bridge_node", "lockstep: no joint command")) <= 3
+    timeouts = warnings_of(log, "sim_bridge_node", "lockstep: no joint command")
+    assert 1 <= len(timeouts) <= most_throttled_warnings(run_s[0]), log
     assert warnings_of(log, "sim_bridge_node", "holding the standing posture")
     assert bridge.sim.joint_command()[JOINT_NAMES.index("TR1")] == pytest.approx(0.3)
     # A burst of commands, good and bad, at once.
