@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+from amos_learning.weight_store import LoadResult, WeightStore
 from amos_testing import ROOT, unique_namespace
 from ros2_cli import Background, background, processes_with, ros2, ros2_env, wait_until_gone
 
@@ -236,9 +237,12 @@ def test_experiment_sh_with_the_real_ros2_run_stops_its_nodes(
         _wait_for_nodes(run, namespace, graph=graph)
         run.wait_for_output("attack")
         run.signal(stop_signal)  # to the script alone
-        run.wait(60)
+        status = run.wait(60)
     assert wait_until_gone(_marker(namespace)) == [], run.output()[-3000:]
     assert "Traceback" not in run.output(), run.output()[-3000:]
+    # run_experiment.main's status for a run that a stop signal ended, after its own report.
+    assert status == 130, run.output()[-3000:]
+    assert f"{stop_signal.name}: stopped; every node stopped" in run.output(), run.output()[-3000:]
 
 
 def test_the_composed_controller_is_three_nodes_with_their_names_and_parameters(
@@ -247,7 +251,7 @@ def test_the_composed_controller_is_three_nodes_with_their_names_and_parameters(
     """``ros2 run amos_bringup amos_controller``: preprocess_node, ico_node and cpg_node in one
     process, with the names, parameters and services of the separate processes; a -p reaches
     the node that declares it, the package params files reach theirs; Ctrl-C stops all three,
-    storing rho1."""
+    storing rho1 (the reset's rho1_initial)."""
     namespace = unique_namespace("amos_cli")
     installed = ROOT / "amos_ws" / "install" / "amos_learning" / "share" / "amos_learning"
     ours = tmp_path / "params.yaml"
@@ -259,6 +263,7 @@ def test_the_composed_controller_is_three_nodes_with_their_names_and_parameters(
     command = ["ros2", "run", "amos_bringup", "amos_controller", "--ros-args", "-r"]
     command += [_marker(namespace), "--params-file", str(installed / "config/amos_learning.yaml")]
     command += ["--params-file", str(ours), "-p", "mu:=0.5", "-p", f"weight_file:={weight_file}"]
+    command += ["-p", "rho1_initial:=0.25"]  # not the default 0, so that the stored value shows
     with background(command, env, tmp_path / "controller.log") as run:
         _wait_for_nodes(run, namespace, count=1)
         controller = f"{namespace}/ico_node"
@@ -292,7 +297,8 @@ def test_the_composed_controller_is_three_nodes_with_their_names_and_parameters(
         assert run.wait(60) == 0, run.output()[-3000:]
     assert wait_until_gone(_marker(namespace)) == []
     assert run.output().count("SIGINT: stopping") == 3, run.output()[-3000:]
-    assert weight_file.is_file()  # the reset stored rho1 = rho1_initial
+    # The reset set rho1 = rho1_initial (0.25, given above), and nothing was learned since.
+    assert WeightStore(weight_file).load() == LoadResult(0.25, None, None)
 
 
 def test_launch_composed_runs_the_controller_in_one_process_beside_the_bridge(

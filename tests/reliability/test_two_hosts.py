@@ -10,7 +10,6 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -158,11 +157,10 @@ def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts
 
 
 def _stop_and_check(processes: dict[str, subprocess.Popen], logs: dict[str, Path]) -> None:
-    """Every node stops on SIGTERM. A stop whose middleware teardown hung and was ended by the
-    node's own bound (amos_common.lifecycle.STOP_TIMEOUT_S: stacks, then status 1) is reported as a
-    warning with its stacks, not a failure: what this test checks is the link, and a clean
-    exit is the subject of test_workspace. Once seen in CI here, with the shut-down link's
-    peers (see the README, Reliability)."""
+    """Every node stops on SIGTERM, with status 0. A stop whose middleware teardown hung and was
+    ended by the node's own bound (amos_common.lifecycle.STOP_TIMEOUT_S: stacks, then status 1)
+    fails the test with those stacks: a robot whose nodes cannot stop after a cut link is a
+    fault of the link's handling, not a detail to warn about."""
     names = {process.pid: name for name, process in processes.items()}
     stuck = []
 
@@ -178,9 +176,7 @@ def _stop_and_check(processes: dict[str, subprocess.Popen], logs: dict[str, Path
         if process.returncode == -signal.SIGKILL:
             stuck.append(f"{name} was killed; its log:\n{log}")
         elif process.returncode != 0 and "Timeout (" in log:
-            warnings.warn(
-                f"{name}'s teardown hung and was ended by its bound:\n{log}", stacklevel=2
-            )
+            stuck.append(f"{name}'s teardown hung and was ended by its bound:\n{log}")
         elif process.returncode != 0:
             stuck.append(f"{name} exited with {process.returncode}:\n{log}")
     assert not stuck, "\n\n".join(stuck)
