@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from amos_bench.common import CONTROLLER, cpu_burner
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_experiment.node_launch import PACKAGES
 from amos_experiment.run_experiment import ExperimentConfig, run
+from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -72,16 +74,24 @@ def test_realtime_graph_answers_every_tick_with_the_other_core_busy(
     commands = probe.record(Topics.JOINT_COMMANDS, JointState)
     # The graph runs, and this probe hears both ends of it.
     graph.spin_until(lambda: len(commands) >= TICK_RATE_HZ and len(ticks) > 0, timeout_s=60)
-    first_stamp, first_command = _stamp(ticks[-1]), len(commands)
-    graph.spin_until(lambda: _stamp(ticks[-1]) >= first_stamp + LOADED_S, timeout_s=120)
-    # Ticks the bridge published meanwhile, from their sim-time stamps (not from what this
-    # loaded test process has received so far).
-    published = round((_stamp(ticks[-1]) - first_stamp) * TICK_RATE_HZ)
-    answered = len(commands) - first_command
-    # Commands carry no tick stamp yet, so answers in flight at either end of the window blur
-    # the count by a few; a graph that dropped ticks under load would fall far short.
-    assert abs(answered - published) <= max(5, 0.1 * published), (answered, published)
+    first = _nanoseconds(ticks[-1].clock)
+    graph.spin_until(lambda: _nanoseconds(ticks[-1].clock) >= first + LOADED_S * 1e9, 120)
+    last = _nanoseconds(ticks[-1].clock)
+    # The ticks the bridge published in the window, by their /clock stamps: every one of them
+    # (a reliable subscription of depth 100 loses none), one per 1/14 s of simulated time.
+    window = [t for t in (_nanoseconds(m.clock) for m in ticks) if first < t <= last]
+    assert len(window) == round((last - first) * 1e-9 * TICK_RATE_HZ), "the probe lost /clock"
+
+    def answered() -> list[int]:
+        stamps = (_nanoseconds(c.header.stamp) for c in commands)
+        return sorted(t for t in stamps if first < t <= last)
+
+    # cpg_node stamps each command with its tick's /clock: each tick answered exactly once
+    # (answers still in flight at the end of the window are waited for).
+    with contextlib.suppress(AssertionError):  # the comparison below shows what is missing
+        graph.spin_until(lambda: set(window) <= set(answered()), timeout_s=30)
+    assert answered() == window, sorted(set(window) ^ set(answered()))
 
 
-def _stamp(tick: Clock) -> float:
-    return tick.clock.sec + tick.clock.nanosec * 1e-9
+def _nanoseconds(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
