@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import signal
-import time
 from pathlib import Path
 
 import pytest
@@ -121,24 +120,41 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
 
 
 def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None:
-    graph.add(IcoNode, input_timeout_s=1.0)
+    """Driven by a /clock of the test's own, as a simulation drives it: the silence and the
+    fresh ticks are simulated time, so how fast this machine sends them decides nothing."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    node = graph.add(IcoNode, input_timeout_s=1.0)
     probe = graph.probe()
     out = ico_outputs(graph, probe)
     v, rho1 = out[Topics.V], out[Topics.RHO1]
+    clock = probe.publisher(Topics.CLOCK, Clock)
+    probe.wait_for_subscribers(Topics.CLOCK)
+    tick = {"ns": 0}
+
+    def send_at(step_ns: int, cs: float, us: float) -> None:
+        """One tick ``step_ns`` of simulated time after the last: its /clock (first, as the
+        bridge publishes it, and taken by the node before the inputs), then its inputs."""
+        tick["ns"] += step_ns
+        stamp = Time(sec=tick["ns"] // 1_000_000_000, nanosec=tick["ns"] % 1_000_000_000)
+        clock.publish(Clock(clock=stamp))
+        graph.spin_until(lambda: node._tick_clock.seconds == tick["ns"] * 1e-9)
+        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
+
+    one_tick_ns = 1_000_000_000 // 14
     for _ in range(3):
-        send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
-    # The upstream node goes silent for longer than input_timeout_s ...
-    silent_until = time.monotonic() + 1.5
-    graph.spin_until(lambda: time.monotonic() > silent_until)
-    # ... and comes back with the US on: that step happened while nobody was looking.
-    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, v)
+        send_at(one_tick_ns, 1.0, 0.0)
+    # The upstream node goes silent for 1.5 s, longer than input_timeout_s, and comes back
+    # with the US on: that step happened while nobody was looking.
+    send_at(1_500_000_000, 1.0, 1.0)
     # rho1 is published once at start and once per tick.
     graph.spin_until(lambda: len(rho1) == len(v) + 1)
     assert rho1[-1].data == 0.0
     assert v[-1].data == pytest.approx(1.0)
-    # Fresh ticks learn again: a new onset is learned.
-    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 0.0}, v)
-    send_tick(graph, probe, {Topics.CS: 1.0, Topics.US: 1.0}, v)
+    # Fresh ticks (1/14 s apart) learn again: a new onset is learned.
+    send_at(one_tick_ns, 1.0, 0.0)
+    send_at(one_tick_ns, 1.0, 1.0)
     graph.spin_until(lambda: len(rho1) == len(v) + 1)
     assert rho1[-1].data == pytest.approx(0.35)
     assert all(math.isfinite(m.data) for m in v)
