@@ -94,9 +94,13 @@ def test_each_command_is_stamped_with_the_tick_it_answers(graph) -> None:
     probe.wait_for_subscribers(Topics.V)
     probe.wait_for_subscribers(Topics.CLOCK)
     probe.wait_for_publishers(Topics.JOINT_COMMANDS)
-    before = time.time()
+    before = time.time_ns()
     send_tick(graph, probe, {Topics.V: 0.0}, commands)
-    assert commands[-1].header.stamp.sec >= int(before)  # no /clock yet: wall time
+    after = time.time_ns()
+    stamp = commands[-1].header.stamp
+    # No /clock yet: the node's wall clock (the system clock, as time.time_ns), read while the
+    # tick was being answered, whatever that took.
+    assert before <= stamp.sec * 1_000_000_000 + stamp.nanosec <= after
     stamps = []
     for tick in (5, 6, 7):
         stamp = Time(sec=tick // 14, nanosec=round((tick % 14) / 14 * 1e9))

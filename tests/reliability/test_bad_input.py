@@ -398,9 +398,10 @@ def test_sim_bridge_survives_silence_and_a_burst_of_commands_in_lockstep(graph, 
 
 
 def test_sim_bridge_in_realtime_ticks_on_its_clock_not_on_each_command(graph) -> None:
-    """A burst of 140 commands, as fast as they can be sent, reaches a realtime bridge within a
-    few ticks: the bridge applies the newest and keeps ticking on its own clock. (A bridge that
-    stepped on each command, as lockstep does, would tick about 140 times.)"""
+    """A burst of 140 commands, as fast as they can be sent, reaches a realtime bridge: it
+    applies the newest and keeps ticking on its own clock, at most once per 1/14 s of the time
+    the burst took to arrive, however long that was. (A bridge that stepped on each command, as
+    lockstep does, would tick about 140 times.)"""
     bridge = start_bridge(graph, mode="realtime")
     probe = graph.probe()
     states = probe.record(Topics.JOINT_STATES, JointState)
@@ -409,9 +410,12 @@ def test_sim_bridge_in_realtime_ticks_on_its_clock_not_on_each_command(graph) ->
     graph.spin_until(lambda: len(states) >= 1, timeout_s=30)
     tc = JOINT_NAMES.index("TR1")
     values = [0.2 + 0.1 * math.sin(i / 3) for i in range(140)]
-    tick_before = bridge.sim.tick
-    for value in values:
-        publisher.publish(JointState(name=["TR1"], position=[value]))
-    graph.spin_until(lambda: bridge.sim.joint_command()[tc] == values[-1], timeout_s=30)
-    assert bridge.sim.tick - tick_before < len(values) / 2
+    with timed() as burst_s:
+        tick_before = bridge.sim.tick
+        for value in values:
+            publisher.publish(JointState(name=["TR1"], position=[value]))
+        graph.spin_until(lambda: bridge.sim.joint_command()[tc] == values[-1], timeout_s=30)
+        ticks = bridge.sim.tick - tick_before
+    # Its own clock: one tick per period of the burst's time, plus one begun at either end.
+    assert ticks <= burst_s[0] * TICK_RATE_HZ + 2, (ticks, burst_s[0])
     assert_states_safe(bridge, states)
