@@ -35,6 +35,7 @@ OWN_KEYS = {
     "rosbags": "python3-rosbags-pip",
     "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
     "distributed": "python3-distributed-pip",
+    "dynamixel_sdk": "python3-dynamixel-sdk-pip",
 }
 #: ROS packages the code imports (their rosdep key is the package name).
 ROS_PACKAGES = {

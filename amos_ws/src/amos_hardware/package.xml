@@ -14,6 +14,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-dynamixel-sdk-pip</exec_depend>
   <!-- Only the emulator's simulated physics (bus_emulator with physics "sim") uses the simulator. -->
   <exec_depend>amos_sim_bridge</exec_depend>

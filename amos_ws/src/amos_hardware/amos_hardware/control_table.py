@@ -140,6 +140,7 @@ MODEL_SENSOR_BOARD = 0x5A01
 #: block (one sync read of INDIRECT_BLOCK.size bytes per servo instead of two reads).
 STATE_ITEMS: tuple[tuple[str, Item], ...] = (
     ("hardware_error", HARDWARE_ERROR_STATUS),
+    ("watchdog", BUS_WATCHDOG),
     ("current", PRESENT_CURRENT),
     ("velocity", PRESENT_VELOCITY),
     ("position", PRESENT_POSITION),

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from amos_hardware.control_table import (
+    BUS_WATCHDOG_TRIPPED,
     VOLT_PER_VOLTAGE_UNIT,
     hardware_error_names,
 )
@@ -31,6 +32,10 @@ class ServoHealth:
     def hardware_error(self) -> int:
         return 0 if self.state is None else self.state.hardware_error
 
+    @property
+    def watchdog_tripped(self) -> bool:
+        return self.state is not None and self.state.watchdog == BUS_WATCHDOG_TRIPPED
+
     def label(self, dxl_id: int) -> str:
         return f"{self.joint} (servo {dxl_id})"
 
@@ -50,6 +55,9 @@ class BusHealth:
                 if state.hardware_error and state.hardware_error != health.hardware_error:
                     names = ", ".join(hardware_error_names(state.hardware_error))
                     news.append(f"{health.label(dxl_id)}: hardware error: {names}")
+                tripped = state.watchdog == BUS_WATCHDOG_TRIPPED
+                if tripped and not health.watchdog_tripped:
+                    news.append(f"{health.label(dxl_id)}: its Bus Watchdog tripped (it stopped)")
                 health.state = state
                 health.last_good_s = now
                 health.silent_since = None
@@ -80,6 +88,8 @@ class BusHealth:
             if health.hardware_error:
                 names = ", ".join(hardware_error_names(health.hardware_error))
                 lines.append(f"{health.label(dxl_id)} hardware error: {names}")
+            if health.watchdog_tripped:
+                lines.append(f"{health.label(dxl_id)} Bus Watchdog tripped: ~/torque_on re-arms")
         return lines
 
     def hold_reason(self, now: float) -> str | None:
@@ -90,6 +100,8 @@ class BusHealth:
             if health.hardware_error:
                 names = ", ".join(hardware_error_names(health.hardware_error))
                 return f"{health.label(dxl_id)} reports a hardware error ({names})"
+            if health.watchdog_tripped:
+                return f"{health.label(dxl_id)}'s Bus Watchdog tripped"
         return None
 
     def values(self, now: float) -> dict[str, object]:

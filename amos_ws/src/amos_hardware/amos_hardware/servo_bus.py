@@ -18,6 +18,7 @@ What it handles of the SDK (docs/hardware.md, "The bus"):
 
 from __future__ import annotations
 
+import termios
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -55,8 +56,14 @@ SDK_LATENCY_TIMER_MS = 1
 READ_BLOCK_S = 0.002
 #: Fast sync reads that fail in a row before the bus falls back to plain sync reads.
 FAST_READ_FAILURES_BEFORE_FALLBACK = 3
+#: Tries of one set-up read or write before the servo counts as not answering.
+INSTRUCTION_ATTEMPTS = 2
 #: How long a rebooted servo may take to answer again (s).
 REBOOT_ANSWER_S = 2.0
+
+#: What a vanished port raises through pyserial: SerialException (an OSError), or termios.error
+#: from the flush the SDK does before each packet.
+PORT_ERRORS = (OSError, termios.error)
 
 COMM_SUCCESS = dynamixel_sdk.COMM_SUCCESS
 COMM_RX_CORRUPT = dynamixel_sdk.COMM_RX_CORRUPT
@@ -80,6 +87,8 @@ class ServoState:
     voltage: int
     temperature: int
     hardware_error: int
+    #: Bus Watchdog: 0 off, its period in 20 ms units while armed, 0xFF once it tripped.
+    watchdog: int = 0
     #: The status packet carried the alert bit (only known for a servo read on its own).
     alert: bool = False
 
@@ -141,7 +150,7 @@ class ServoBus:
         port = _BlockingPort(self.port_name)
         try:
             opened = port.openPort() and port.setBaudRate(self.baud_rate)
-        except OSError as error:  # pyserial's SerialException is an OSError
+        except PORT_ERRORS as error:
             raise PortLostError(f"cannot open {self.port_name}: {error}") from None
         if not opened:
             raise PortLostError(f"cannot open {self.port_name} at {self.baud_rate} baud")
@@ -155,7 +164,7 @@ class ServoBus:
         if port is not None and port.ser is not None:
             try:
                 port.closePort()
-            except OSError:
+            except PORT_ERRORS:
                 pass  # the device is gone already
 
     def _call(self, function, *args):
@@ -164,7 +173,7 @@ class ServoBus:
             raise PortLostError("the port is not open")
         try:
             return function(self._port, *args)
-        except OSError as error:
+        except PORT_ERRORS as error:
             self.close()
             raise PortLostError(f"{self.port_name}: {error}") from None
 
@@ -199,13 +208,17 @@ class ServoBus:
         return problems
 
     def _write(self, dxl_id: int, item: Item, value: int) -> None:
+        """Write ``value`` and wait for the servo's answer (tried twice)."""
         writers = {
             1: self._packets.write1ByteTxRx,
             2: self._packets.write2ByteTxRx,
             4: self._packets.write4ByteTxRx,
         }
-        result, error = self._call(writers[item.size], dxl_id, item.address, value)
-        self._port_busy()
+        for _attempt in range(INSTRUCTION_ATTEMPTS):
+            result, error = self._call(writers[item.size], dxl_id, item.address, value)
+            self._port_busy()
+            if result == COMM_SUCCESS:
+                break
         if result != COMM_SUCCESS:
             raise ServoRefusedError(
                 f"servo {dxl_id}: writing address {item.address} failed "
@@ -218,14 +231,18 @@ class ServoBus:
             )
 
     def _read(self, dxl_id: int, item: Item) -> int:
-        data, result, _error = self._call(self._packets.readTxRx, dxl_id, item.address, item.size)
-        self._port_busy()
-        if result != COMM_SUCCESS:
-            raise ServoRefusedError(
-                f"servo {dxl_id}: reading address {item.address} failed "
-                f"({self._packets.getTxRxResult(result)})"
+        """Read one item of one servo (tried twice)."""
+        for _attempt in range(INSTRUCTION_ATTEMPTS):
+            data, result, _error = self._call(
+                self._packets.readTxRx, dxl_id, item.address, item.size
             )
-        return int.from_bytes(bytes(data), "little")
+            self._port_busy()
+            if result == COMM_SUCCESS:
+                return int.from_bytes(bytes(data), "little")
+        raise ServoRefusedError(
+            f"servo {dxl_id}: reading address {item.address} failed "
+            f"({self._packets.getTxRxResult(result)})"
+        )
 
     def _write_if_differs(self, dxl_id: int, item: Item, value: int) -> None:
         if self._read(dxl_id, item) != value:
@@ -286,7 +303,7 @@ class ServoBus:
     def _group_once(self) -> int:
         group = self._group
         if self._fast_failures < FAST_READ_FAILURES_BEFORE_FALLBACK:
-            result = self._call(lambda _port: group.fastSyncRead())
+            result = self._call(lambda _port: _malformed_as_corrupt(group.fastSyncRead))
             self._port_busy()
             if result == COMM_SUCCESS:
                 self._fast_failures = 0
@@ -399,6 +416,15 @@ class ServoBus:
             if waiting:
                 time.sleep(0.05)
         return waiting
+
+
+def _malformed_as_corrupt(read) -> int:
+    """The SDK indexes a fast sync read's reply without checking its length: a reply cut
+    short raises IndexError inside it. That is a corrupt reply, not a crash."""
+    try:
+        return read()
+    except IndexError:
+        return COMM_RX_CORRUPT
 
 
 def _state_of(values: dict[str, int], alert: bool = False) -> ServoState:
