@@ -2,7 +2,7 @@
 
     python -m amos_bench.bench [--quick] [--sections latency,tick,lockstep]
         [--executor events|single] [--compare-executors] [--out results/bench.json]
-        [--launcher CMD]
+        [--launcher CMD] [--hardware-minutes M]
 
 Prints a table (each figure against its target) and a JSON summary, also written to ``--out``.
 A benchmark, not a test: it reports and exits 0 whatever the figures are (docs/performance.md).
@@ -17,7 +17,9 @@ A benchmark, not a test: it reports and exits 0 whatever the figures are (docs/p
 5. cpu: the CPU time of each node process at 14 Hz realtime (the whole graph, the predator
    scenario repeating), with the nodes as separate processes and with the controller composed
    in one process (amos_bringup's amos_controller); the composed controller's latency and
-   memory come from the latency section.
+   memory come from the latency section;
+6. hardware: the hardware bridge against the emulated bus at 1 Mbps, half limp, half armed
+   (amos_bench.hardware): bus time per tick, CPU, memory, ticks overrun.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import platform
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import datetime
 from importlib import metadata
 from pathlib import Path
@@ -40,10 +42,10 @@ from amos_common.lifecycle import EXECUTORS, executor_kind
 from amos_common.names import NodeNames
 from amos_experiment.node_launch import COMPOSED_CONTROLLER
 
-from amos_bench import latency, lockstep, reference, soak, tick
+from amos_bench import hardware, latency, lockstep, reference, soak, tick
 from amos_bench.common import MemoryLog
 
-SECTIONS = ("latency", "tick", "lockstep", "cpu")
+SECTIONS = ("latency", "tick", "lockstep", "cpu", "hardware")
 NODES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
 
 
@@ -55,11 +57,18 @@ class Durations:
     attacks: int = 6
     lockstep_repeats: int = 3
     cpu_s: float = 60.0
+    hardware_minutes: float = 10.0
 
 
 FULL = Durations()
 QUICK = Durations(
-    latency_s=8.0, tick_s=8.0, sim_ticks=150, attacks=1, lockstep_repeats=1, cpu_s=8.0
+    latency_s=8.0,
+    tick_s=8.0,
+    sim_ticks=150,
+    attacks=1,
+    lockstep_repeats=1,
+    cpu_s=8.0,
+    hardware_minutes=0.25,
 )
 
 #: (figure, JSON key path, comparison, target, relative to): with a last element, the target is
@@ -93,6 +102,12 @@ TARGETS: tuple[tuple[str, str, str, float, str | None], ...] = (
     ("CPU at 14 Hz, the 3 controller processes", "cpu_percent.controller_processes", "", 0.0, None),
     ("CPU at 14 Hz, composed controller", "cpu_percent.composed", "<=", 3.0, None),
     ("CPU at 14 Hz, bridge beside it", "cpu_percent.composed_bridge", "", 0.0, None),
+    ("hardware bridge, bus read, median (ms)", "hardware.bus_read_ms.median_ms", "", 0.0, None),
+    ("hardware bridge, bus read, p99 (ms)", "hardware.bus_read_ms.p99_ms", "", 0.0, None),
+    ("hardware bridge, CPU limp (% of a core)", "hardware.cpu_percent.limp", "<=", 5.0, None),
+    ("hardware bridge, CPU armed (% of a core)", "hardware.cpu_percent.armed", "<=", 5.0, None),
+    ("hardware bridge, RSS (MB)", "hardware.rss_mb", "<=", 120.0, None),
+    ("hardware bridge, ticks overrun in the window", "hardware.ticks_overrun", "<=", 0.0, None),
     ("machine: busy loop, longest gap (ms)", "machine.busy_loop.longest_gap_ms", "", 0.0, None),
     ("machine: busy loop, time lost (%)", "machine.busy_loop.time_lost_percent", "", 0.0, None),
 )
@@ -265,6 +280,12 @@ def run_sections(
         summary["lockstep"] = runs
     if "cpu" in sections:
         summary.update(cpu_figures(durations.cpu_s, kind, launcher, scratch, memory))
+    if "hardware" in sections:
+        minutes = durations.hardware_minutes
+        say(f"[{kind}] hardware bridge on the emulated bus, {minutes:g} min")
+        summary["hardware"] = hardware.run(
+            minutes, launcher, scratch / f"hardware-{kind}", memory, out=say
+        )
     return summary
 
 
@@ -325,6 +346,13 @@ def main(argv: list[str] | None = None) -> int:
         default="",
         help="command that starts a node as LAUNCHER PKG EXE ARGS (default: as ros2 run does)",
     )
+    parser.add_argument(
+        "--hardware-minutes",
+        type=float,
+        default=None,
+        help=f"window of the hardware section (default {FULL.hardware_minutes:g}, "
+        f"{QUICK.hardware_minutes:g} with --quick)",
+    )
     options = parser.parse_args(argv)
     sections = tuple(s.strip() for s in options.sections.split(",") if s.strip())
     unknown = [s for s in sections if s not in SECTIONS]
@@ -332,6 +360,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown sections {unknown}; expected some of {', '.join(SECTIONS)}")
     kind = executor_kind(options.executor)
     durations = QUICK if options.quick else FULL
+    if options.hardware_minutes is not None:
+        durations = replace(durations, hardware_minutes=options.hardware_minutes)
     launcher = options.launcher.split()
     kinds = [kind, *(k for k in EXECUTORS if k != kind)] if options.compare_executors else [kind]
 

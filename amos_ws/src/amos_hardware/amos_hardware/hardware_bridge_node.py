@@ -444,6 +444,7 @@ class HardwareBridgeNode(Node):
         times = [1000.0 * t for t in self._read_times]
         self._read_times = []
         report.values["bus_read_ms_median"] = statistics.median(times) if times else math.nan
+        report.values["bus_read_ms_p99"] = float(np.percentile(times, 99)) if times else math.nan
         report.values["bus_read_ms_max"] = max(times) if times else math.nan
         for name, total in self._counts.items():
             report.values[name] = self._window[name]
