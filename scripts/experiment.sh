@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # experiment.sh [--profile escape|paper] [--compare] [--attacks N] [--mu X] [--seed S]
 #               [--realtime] [--out DIR] [--in-process] [--composed] [--video]
+#               [--robot sim|emulated]
 # The main job: the predator-recognition learning experiment in simulation, headless. Sets up
 # on first use, runs the four nodes in lockstep through the predator scenario and writes
 # timeseries.csv, metrics.json, figure.png and the rosbag2 bag (bag/) to DIR (default

@@ -49,7 +49,7 @@ from rclpy.context import Context
 from rclpy.executors import Executor
 from rclpy.parameter import Parameter
 
-from amos_experiment import figure, metrics, node_launch, video
+from amos_experiment import emulated, figure, metrics, node_launch, video
 from amos_experiment.node_launch import COMPOSED_CONTROLLER, merged_parameters
 from amos_experiment.recorder_node import RecorderNode
 from amos_experiment.recording import COLUMNS
@@ -539,6 +539,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--results-root", type=Path, default=Path("results"), help=argparse.SUPPRESS
     )
+    parser.add_argument(
+        "--robot",
+        choices=("sim", "emulated"),
+        default="sim",
+        help="emulated: through hardware_bridge_node and bus_emulator --physics sim (realtime)",
+    )
     options = parser.parse_args(argv)
     if options.attacks < 1:
         parser.error("--attacks must be at least 1")
@@ -553,6 +559,20 @@ def main(argv: list[str] | None = None) -> int:
         if latest.is_symlink() or latest.exists():
             latest.unlink()
         latest.symlink_to(out_dir.name)
+    if options.robot == "emulated":
+        with StopSignals() as stop:
+            result = emulated.run_emulated(
+                out_dir,
+                seed=options.seed,
+                mu=options.mu,
+                attacks=options.attacks,
+                profile=options.profile,
+                namespace=options.namespace,
+                launcher=tuple(options.launcher.split()),
+                stop_signal=lambda: stop.received,
+            )
+        emulated.print_summary(result, out_dir)
+        return 130 if result["stopped"] else 0
     try:
         extra = parse_parameters(options.param)
     except ValueError as error:
