@@ -315,6 +315,24 @@ class SimPhysics(PhysicsThread):
     def close(self) -> None:
         self.sim.close()
 
+    def _run(self) -> None:
+        """Step once per goal write, at most at ``rate_hz``, and at ``rate_hz`` while no goals
+        come (a limp robot). A simulation step holds the Python lock for several milliseconds,
+        longer than the bridge waits for a reply; stepping right after the tick's goal write
+        puts it in the gap before the bridge's next read, so no read falls into it."""
+        last = time.monotonic()
+        while not self._stopping.is_set():
+            written = self.bus.goals_written.wait(timeout=self.period_s)
+            now = time.monotonic()
+            if written:
+                self.bus.goals_written.clear()
+                if now - last < 0.5 * self.period_s:
+                    continue  # faster than the tick rate: the goals wait for the next write
+            elif now - last < self.period_s:
+                continue
+            last = now
+            self.step()
+
     def command(self) -> list[float]:
         """The joint command: goals of torque-enabled servos, present positions of the others."""
         command = [0.0] * self.joint_count

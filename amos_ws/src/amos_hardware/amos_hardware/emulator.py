@@ -545,6 +545,8 @@ class BusEmulator:
             self._add(self.sensor_board)
         self._corrupt_count = 0
         self._corrupt_id: int | None = None
+        #: Set by every sync write of Goal Position: the simulated physics steps on it.
+        self.goals_written = threading.Event()
 
     def _add(self, device: Device) -> None:
         if device.device_id in self.devices:
@@ -757,6 +759,8 @@ class BusEmulator:
                 return []
             for i in range(0, len(body), length + 1):
                 self._group_write(body[i], address, body[i + 1 : i + 1 + length], now)
+            if address == ct.GOAL_POSITION.address:
+                self.goals_written.set()
             return []
         if instruction == p.INST_BULK_WRITE:
             i = 0

@@ -42,6 +42,8 @@ NODE_NAME = "hardware_bridge_node"
 STANDING = np.zeros(JOINT_COUNT)
 #: Back-off between attempts to open a lost port (s): doubling from the first to the last.
 REOPEN_FIRST_S, REOPEN_LAST_S = 0.5, 5.0
+#: Reads of every servo ~/torque_on tries before it refuses for a servo that did not answer.
+ARM_READ_ATTEMPTS = 3
 #: The sensor board's counter unchanged for this long (s) is reported as stale sensors.
 SENSORS_STALE_S = 0.25
 
@@ -342,7 +344,10 @@ class HardwareBridgeNode(Node):
         if not self.bus.is_open:
             return False, f"the servo bus is not open ({self._port_problem})"
         try:
-            read = self.bus.read_servos(time_left_s=self._period)
+            for _attempt in range(ARM_READ_ATTEMPTS):  # a reply missed once does not refuse
+                read = self.bus.read_servos(time_left_s=self._period)
+                if len(read.states) == len(self._ids):
+                    break
             self.health.update(now, read)
             missing = [self._joint_of[i] for i in self._ids if i not in read.states]
             if missing:

@@ -8,8 +8,8 @@ What it handles of the SDK (docs/hardware.md, "The bus"):
   ones are left out of the group until they answer again (one probe per tick);
 - group reads drop the status packets' alert bit: Hardware Error Status is part of the block
   read from each servo (through the Indirect Address map), so it is read explicitly each tick;
-- the SDK times replies out with its ``LATENCY_TIMER`` constant (16 ms): set to 1 ms here (the
-  USB adapter's own latency timer must be 1 ms too); and it polls the port without blocking,
+- the SDK times replies out with its ``LATENCY_TIMER`` constant (16 ms, a 34 ms timeout): set to
+  2 ms here, a 6 ms timeout (the USB adapter's own latency timer must be 1 ms); and it polls the port without blocking,
   which costs a core while it waits: the port here blocks for up to ``READ_BLOCK_S`` per read;
 - a port that vanished raises and stays "busy": :class:`PortLostError` is raised, and the bus is
   opened anew with a new port object;
@@ -50,12 +50,17 @@ from amos_hardware.control_table import (
 )
 
 PROTOCOL_VERSION = 2.0
-#: dynamixel-sdk's reply timeout is 2 x its LATENCY_TIMER (ms) + 2 ms + the bytes' time.
-SDK_LATENCY_TIMER_MS = 1
+#: dynamixel-sdk's reply timeout is 2 x its LATENCY_TIMER (ms) + 2 ms + the bytes' time. 2 ms:
+#: a silent servo costs 6 ms a tick; with 1 ms (4 ms) about 1 % of the emulator's good replies
+#: came too late on a loaded 2-core machine.
+SDK_LATENCY_TIMER_MS = 2
 #: Longest a single read of the port blocks (s); the SDK's own timeout decides when to give up.
 READ_BLOCK_S = 0.002
 #: Fast sync reads that fail in a row before the bus falls back to plain sync reads.
 FAST_READ_FAILURES_BEFORE_FALLBACK = 3
+#: A servo silent for this long (s) is read on its own once in a while instead of in every
+#: group read (where each of its timeouts would fail the group and cost the tick a fall-back).
+LEFT_OUT_AFTER_SILENT_S = 1.0
 #: Tries of one set-up read or write before the servo counts as not answering.
 INSTRUCTION_ATTEMPTS = 2
 #: How long a rebooted servo may take to answer again (s).
@@ -138,6 +143,7 @@ class ServoBus:
         self._grouped: tuple[int, ...] = ()
         self._fast_failures = 0
         self._probe_next = 0
+        self._silent_since: dict[int, float] = {}
 
     # --- the port ------------------------------------------------------------------------
     @property
@@ -147,6 +153,7 @@ class ServoBus:
     def open(self) -> None:
         """Open the port at the baud rate; PortLostError when it cannot be opened."""
         self.close()
+        self._silent_since.clear()
         port = _BlockingPort(self.port_name)
         try:
             opened = port.openPort() and port.setBaudRate(self.baud_rate)
@@ -280,8 +287,21 @@ class ServoBus:
             self._probe_next += 1
             self._single_read(probe, read)
         read.silent |= set(outside) - set(read.states)
-        answering = [i for i in self.servo_ids if i not in read.silent]
-        self.regroup(answering)
+        now = time.monotonic()
+        for dxl_id in self.servo_ids:
+            if dxl_id in read.silent:
+                self._silent_since.setdefault(dxl_id, now)
+            else:
+                self._silent_since.pop(dxl_id, None)
+        # A servo that missed a reply or two stays in the group read (and so in every goal
+        # write, which keeps its Bus Watchdog fed); one silent for longer is left out of it.
+        self.regroup(
+            [
+                i
+                for i in self.servo_ids
+                if now - self._silent_since.get(i, now) < LEFT_OUT_AFTER_SILENT_S
+            ]
+        )
         read.duration_s = time.perf_counter() - started
         return read
 

@@ -46,6 +46,16 @@ def short_timeouts() -> Iterator[None]:
         port_handler.LATENCY_TIMER = saved
 
 
+@pytest.fixture(autouse=True)
+def sdk_default_latency_timer():
+    """Every test starts at the SDK's own 16 ms, whatever an earlier test in this process (the
+    hardware bridge sets 1 ms) left in the module constant."""
+    saved = port_handler.LATENCY_TIMER
+    port_handler.LATENCY_TIMER = 16
+    yield
+    port_handler.LATENCY_TIMER = saved
+
+
 @pytest.fixture
 def bus() -> BusEmulator:
     return BusEmulator(servo_ids=IDS, sensor_board_id=BOARD, return_delay_us=0)
