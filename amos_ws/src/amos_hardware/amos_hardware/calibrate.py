@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None, ask: Callable[[str], str] = input) -> in
     bus = ServoBus(options.port, options.baud_rate, options.servo_ids, options.sensor_board_id)
     try:
         bus.open()
-        bus.set_torque(options.servo_ids, False)
+        bus.configure(options.servo_ids)  # torque off, and the state block it reads mapped
         if not options.yes:
             ask("torque is off: place the robot in the standing posture, then press Enter")
         counts = read_positions(bus)

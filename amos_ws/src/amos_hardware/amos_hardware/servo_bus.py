@@ -9,8 +9,9 @@ What it handles of the SDK (docs/hardware.md, "The bus"):
 - group reads drop the status packets' alert bit: Hardware Error Status is part of the block
   read from each servo (through the Indirect Address map), so it is read explicitly each tick;
 - the SDK times replies out with its ``LATENCY_TIMER`` constant (16 ms, a 34 ms timeout): set to
-  2 ms here, a 6 ms timeout (the USB adapter's own latency timer must be 1 ms); and it polls the port without blocking,
-  which costs a core while it waits: the port here blocks for up to ``READ_BLOCK_S`` per read;
+  2 ms here, a 6 ms timeout (the USB adapter's own latency timer must be 1 ms); and it polls
+  the port without blocking, which costs a core while it waits: the port here blocks for up to
+  ``READ_BLOCK_S`` per read;
 - a port that vanished raises and stays "busy": :class:`PortLostError` is raised, and the bus is
   opened anew with a new port object;
 - the SDK is not thread-safe: call everything from one thread.
