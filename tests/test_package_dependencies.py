@@ -29,6 +29,7 @@ ROSDISTRO_KEYS = {
     "pybullet_utils": "python3-pybullet-pip",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
+    "serial": "python3-serial",
 }
 #: Keys this repository defines (rosdep/amos.yaml), for libraries rosdistro has no key for.
 OWN_KEYS = {

@@ -15,7 +15,6 @@ largest tick: an upper estimate of the ticks' p99), and the largest per-second m
 from __future__ import annotations
 
 import math
-import os
 import statistics
 import subprocess
 import time
@@ -25,12 +24,11 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import TICK_RATE_HZ, Topics
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_experiment.node_launch import ros_value, start_node, stop_nodes
+from amos_experiment.node_launch import node_command, program, start_node, stop_nodes
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.node import Node
@@ -42,7 +40,6 @@ from amos_bench import common
 from amos_bench.common import MemoryLog, private_namespace
 from amos_bench.usage import UsageLog
 
-PACKAGE = "amos_hardware"
 BRIDGE = "hardware_bridge_node"
 EMULATOR = "bus_emulator"
 BAUD_RATE = 1_000_000
@@ -88,13 +85,6 @@ def _value(text: str) -> float | str:
         return float(text)
     except ValueError:
         return text
-
-
-def _program(launcher: Sequence[str], executable: str) -> list[str]:
-    """``launcher amos_hardware EXE``, or lib/amos_hardware/EXE as ``ros2 run`` finds it."""
-    if launcher:
-        return [*launcher, PACKAGE, executable]
-    return [os.path.join(get_package_prefix(PACKAGE), "lib", PACKAGE, executable)]
 
 
 class BridgeProbe(Node):
@@ -169,7 +159,7 @@ def run(
     emulator_log = log_dir / f"{EMULATOR}.log"
     emulator = start_node(
         [
-            *_program(launcher, EMULATOR),
+            *program(launcher, EMULATOR),
             "--link",
             str(link),
             "--baud",
@@ -188,16 +178,9 @@ def run(
     usage = {"limp": UsageLog(), "armed": UsageLog()}
     try:
         _wait_for_emulator(emulator, emulator_log, link)
-        bridge_command = [
-            *_program(launcher, BRIDGE),
-            "--ros-args",
-            "-r",
-            f"__ns:={namespace}",
-            "-p",
-            f"port:={ros_value(str(link))}",
-            "-p",
-            f"baud_rate:={BAUD_RATE}",
-        ]
+        bridge_command = node_command(
+            launcher, BRIDGE, namespace, {"port": str(link), "baud_rate": BAUD_RATE}
+        )
         running[BRIDGE] = start_node(bridge_command, log_dir / f"{BRIDGE}.log")
 
         def check() -> None:

@@ -21,7 +21,6 @@ the robot was caught: the reflex escape the US sets off outruns the speaker in t
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +29,6 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import DEFAULT_NAMESPACE, NodeNames, Topics
 from amos_common.qos import LATCHED_QOS, TICK_QOS
@@ -45,7 +43,6 @@ from std_srvs.srv import Trigger
 
 from amos_experiment import node_launch
 
-HARDWARE_PACKAGE = "amos_hardware"
 BRIDGE = "hardware_bridge_node"
 EMULATOR = "bus_emulator"
 CONTROLLER = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG)
@@ -67,18 +64,10 @@ class StoppedError(Exception):
     """A stop signal (Ctrl-C, SIGTERM) arrived during the run."""
 
 
-def program(launcher: Sequence[str], package: str, executable: str) -> list[str]:
-    """``launcher PKG EXE``, or with no launcher lib/PKG/EXE under the package's prefix (as
-    node_launch.node_command starts the graph's nodes)."""
-    if launcher:
-        return [*launcher, package, executable]
-    return [os.path.join(get_package_prefix(package), "lib", package, executable)]
-
-
 def emulator_command(launcher: Sequence[str], out_dir: Path, seed: int) -> list[str]:
     """The bus with the simulated AMOS behind it, its link and scenario log in ``out_dir``."""
     return [
-        *program(launcher, HARDWARE_PACKAGE, EMULATOR),
+        *node_launch.program(launcher, EMULATOR),
         "--link",
         str(out_dir / "bus"),
         "--physics",
@@ -92,8 +81,7 @@ def emulator_command(launcher: Sequence[str], out_dir: Path, seed: int) -> list[
 
 def bridge_command(launcher: Sequence[str], namespace: str, port: Path) -> list[str]:
     """hardware_bridge_node on ``port``, limp until ``~/torque_on``."""
-    command = [*program(launcher, HARDWARE_PACKAGE, BRIDGE), "--ros-args", "-r"]
-    return [*command, f"__ns:={namespace}", "-p", f"port:={node_launch.ros_value(str(port))}"]
+    return node_launch.node_command(launcher, BRIDGE, namespace, {"port": str(port)})
 
 
 def controller_parameters(

@@ -27,6 +27,8 @@ PACKAGES = {
     NodeNames.CPG: "amos_cpg",
     NodeNames.SIM_BRIDGE: "amos_sim_bridge",
     COMPOSED_CONTROLLER: "amos_bringup",
+    "hardware_bridge_node": "amos_hardware",
+    "bus_emulator": "amos_hardware",
 }
 #: Seconds a node has to stop after SIGINT before it is killed: beyond the bound a node sets
 #: itself (amos_common.lifecycle.STOP_TIMEOUT_S, after which it exits printing its stacks).
@@ -57,17 +59,21 @@ def merged_parameters(
     return merged
 
 
+def program(launcher: Sequence[str], executable: str) -> list[str]:
+    """How ``ros2 run`` starts ``executable`` of the graph: ``launcher PKG EXE``, or, with no
+    launcher, lib/PKG/EXE under the package's ament prefix."""
+    package = PACKAGES[executable]
+    if launcher:
+        return [*launcher, package, executable]
+    return [os.path.join(get_package_prefix(package), "lib", package, executable)]
+
+
 def node_command(
     launcher: Sequence[str], executable: str, namespace: str, parameters: dict[str, Any]
 ) -> list[str]:
     """The command line that starts one node as ``ros2 run`` would: ``launcher PKG EXE``, or,
     with no launcher, lib/PKG/EXE under the package's ament prefix; then its ROS arguments."""
-    package = PACKAGES[executable]
-    if launcher:
-        program = [*launcher, package, executable]
-    else:
-        program = [os.path.join(get_package_prefix(package), "lib", package, executable)]
-    command = [*program, "--ros-args", "-r", f"__ns:={namespace}"]
+    command = [*program(launcher, executable), "--ros-args", "-r", f"__ns:={namespace}"]
     for name, value in parameters.items():
         command += ["-p", f"{name}:={ros_value(value)}"]
     return command
