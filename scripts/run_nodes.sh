@@ -7,7 +7,14 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
-"$here/setup.sh" >/dev/null 2>&1 || "$here/setup.sh"
+# Set-up runs once, quiet; its output is shown only when it fails.
+setup_log="$(mktemp /tmp/amos-run_nodes-setup.XXXXXX)"
+if ! "$here/setup.sh" >"$setup_log" 2>&1; then
+  cat "$setup_log" >&2
+  rm -f "$setup_log"
+  amos_die "set-up failed (its output is above)"
+fi
+rm -f "$setup_log"
 amos_activate
 
 mode=realtime

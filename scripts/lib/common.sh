@@ -7,7 +7,16 @@ AMOS_WS="$AMOS_ROOT/amos_ws"
 AMOS_INSTALL="$AMOS_WS/install"
 
 amos_say() { printf '[amos] %s\n' "$*" >&2; }
-amos_die() { printf '[amos] error: %s\n' "$*" >&2; exit 1; }
+# Print the error and end the script; in an interactive shell (one that sourced activate.sh)
+# return 1 instead: exiting there would close the user's terminal. A caller that must stop
+# there too writes `amos_die ...; return 1`.
+amos_die() {
+  printf '[amos] error: %s\n' "$*" >&2
+  case $- in
+    *i*) return 1 ;;
+  esac
+  exit 1
+}
 
 # True when a ROS 2 Jazzy installation is sourced in this shell and its rclpy imports (with
 # the interpreter $1, default python3).
@@ -24,15 +33,25 @@ amos_isolation_defaults() {
   export PYTHONUNBUFFERED=1
 }
 
-# Activate the venv and the built workspace. Fails with a hint when set-up has not run.
+# Activate the venv and the built workspace. Fails with a hint when set-up has not run. The
+# two activation scripts read unset variables, so `set -u` is off while they run and then as
+# the caller had it (a script's `set -u` stays on, a user's shell gets none).
 amos_activate() {
-  [ -x "$AMOS_VENV/bin/python" ] || amos_die "no .venv: run ./scripts/setup.sh first"
-  [ -f "$AMOS_INSTALL/setup.bash" ] || amos_die "workspace not built: run ./scripts/setup.sh first"
-  # shellcheck disable=SC1091
+  [ -x "$AMOS_VENV/bin/python" ] || { amos_die "no .venv: run ./scripts/setup.sh first"; return 1; }
+  [ -f "$AMOS_INSTALL/setup.bash" ] \
+    || { amos_die "workspace not built: run ./scripts/setup.sh first"; return 1; }
+  local nounset=
+  case $- in
+    *u*) nounset=1 ;;
+  esac
   set +u
+  # shellcheck disable=SC1091
   source "$AMOS_VENV/bin/activate"
+  # shellcheck disable=SC1091
   source "$AMOS_INSTALL/setup.bash"
-  set -u
+  if [ -n "$nounset" ]; then
+    set -u
+  fi
   case ":${AMENT_PREFIX_PATH:-}:" in
     *":$AMOS_VENV:"*) ;;
     *) export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$AMOS_VENV" ;;
