@@ -271,3 +271,39 @@ def test_the_bus_watchdog_stops_the_servos_when_the_bridge_falls_silent(rig) -> 
     rig.wait_for_status("Bus Watchdog tripped")
     rig.arm()  # torque_on clears it
     assert all(rig.bus.servo(i).get(BUS_WATCHDOG) == 15 for i in IDS)
+
+
+def test_a_frozen_sensor_board_is_not_published_as_new_and_is_reported_stale(rig) -> None:
+    rig.wait_for(lambda: len(rig.ir7) >= 3, "sensor readings")
+    rig.bus.freeze_sensors()
+    rig.spin_for(0.2)  # what was on its way when the counter stopped
+    count, joints = len(rig.ir7), len(rig.joints)
+    rig.wait_for_status("sensor board stale")
+    rig.wait_for(lambda: len(rig.joints) > joints + 14, "a second of joint states")
+    assert len(rig.ir7) == count and len(rig.raw) <= count + 1  # nothing new was published
+    rig.bus.freeze_sensors(on=False)
+    rig.wait_for(lambda: len(rig.ir7) > count + 3, "sensor readings after the thaw")
+
+
+def test_a_voltage_drop_is_an_input_voltage_error_named_on_diagnostics(rig) -> None:
+    rig.arm()
+    rig.bus.set_voltage(7, 8.0)  # below the XM430's Min Voltage Limit (9.5 V)
+    rig.wait_for_status("FR1 (servo 7) hardware error: input voltage")
+    rig.wait_for(lambda: rig.node.supervisor.mode.value == "holding", "the hold")
+
+
+def test_diagnostics_carry_each_servo_the_bus_time_overruns_torque_and_watchdog(rig) -> None:
+    rig.arm()
+    rig.wait_for(lambda: len(rig.diagnostics) >= 2, "two reports")
+    values = {kv.key: kv.value for kv in rig.diagnostics[-1].status[0].values}
+    for joint in JOINT_NAMES:
+        assert values[f"{joint}.temperature_c"] == "30"  # the emulator's servos stay at 30 °C
+        assert values[f"{joint}.voltage_v"] == "12"  # and at 12.0 V
+        assert values[f"{joint}.hardware_error"] == "none"
+        assert float(values[f"{joint}.last_good_read_s"]) < 1.0
+    # One fast sync read of 20 servos is at least its bytes' time at 1 Mbps: 34 bytes out and
+    # 20 x (15 + 11) + ... back; more than 3 ms, whatever the machine.
+    assert float(values["bus_read_ms_median"]) > 3.0
+    assert "ticks_overrun_total" in values
+    assert values["torque"] == "armed"
+    assert values["watchdog"] == "armed 0.3 s"
