@@ -6,6 +6,9 @@ Everything here is public interface (docs/interfaces.md): topic names are relati
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import NamedTuple
+
 DEFAULT_NAMESPACE = "/amos"
 
 #: One control tick = one AMOS PDA step.
@@ -63,19 +66,6 @@ class NodeNames:
     RECORDER = "recorder_node"
 
 
-#: Fields of ``sim/scenario`` (std_msgs/Float32MultiArray), in order. ``protocol`` and
-#: ``ended_by`` carry indices into SCENARIO_PROTOCOLS and ATTACK_ENDINGS; ``approach_speed``
-#: is the current attack's approach speed in m/s.
-SCENARIO_FIELDS = (
-    "attack",
-    "phase",
-    "sound_on",
-    "tone_hz",
-    "finished",
-    "protocol",
-    "ended_by",
-    "approach_speed",
-)
 #: Phases of the predator scenario: ``sim/scenario`` carries the index into this tuple
 #: (``lead``: the speaker sounds at its start point before it moves; appended, so that the
 #: older codes keep their values).
@@ -95,3 +85,81 @@ SCENARIO_PROTOCOLS = (
 #: pursuit rule, gave_up under give_up; timeout: give_up's max_attack_s, or pursuit's catch after
 #: its timeout).
 ATTACK_ENDINGS = ("none", "outrun", "caught", "gave_up", "timeout")
+
+
+class Scenario(NamedTuple):
+    """One ``sim/scenario`` message (std_msgs/Float32MultiArray), its fields in order, each as
+    sent: ``phase``, ``protocol`` and ``ended_by`` carry indices into SCENARIO_PHASES,
+    SCENARIO_PROTOCOLS and ATTACK_ENDINGS; ``sound_on`` and ``finished`` are 0/1;
+    ``approach_speed`` is the current attack's approach speed in m/s. Fields are only ever
+    appended, so that a reader keeps working with a newer writer."""
+
+    attack: float
+    phase: float
+    sound_on: float
+    tone_hz: float
+    finished: float
+    protocol: float
+    ended_by: float
+    approach_speed: float
+
+    @property
+    def phase_name(self) -> str:
+        """The phase as a word of SCENARIO_PHASES."""
+        return SCENARIO_PHASES[int(self.phase)]
+
+    @property
+    def is_finished(self) -> bool:
+        """The scenario is over (its last attack has ended)."""
+        return self.finished > 0.5
+
+
+#: Fields of ``sim/scenario``, in order (the layout: see :class:`Scenario`).
+SCENARIO_FIELDS: tuple[str, ...] = Scenario._fields
+#: The label of the message's one dimension: the fields and the words behind each code.
+SCENARIO_LABEL = (
+    "scenario:"
+    + " ".join(SCENARIO_FIELDS)
+    + " phases:"
+    + ",".join(SCENARIO_PHASES)
+    + " protocols:"
+    + ",".join(SCENARIO_PROTOCOLS)
+    + " endings:"
+    + ",".join(ATTACK_ENDINGS)
+)
+
+
+def encode_scenario(
+    *,
+    attack: int,
+    phase: str,
+    sound_on: bool,
+    tone_hz: float,
+    finished: bool,
+    protocol: str,
+    ended_by: str,
+    approach_speed: float,
+) -> list[float]:
+    """The data of one ``sim/scenario`` message; the words become their codes."""
+    scenario = Scenario(
+        attack=float(attack),
+        phase=float(SCENARIO_PHASES.index(phase)),
+        sound_on=float(sound_on),
+        tone_hz=float(tone_hz),
+        finished=float(finished),
+        protocol=float(SCENARIO_PROTOCOLS.index(protocol)),
+        ended_by=float(ATTACK_ENDINGS.index(ended_by)),
+        approach_speed=float(approach_speed),
+    )
+    return list(scenario)
+
+
+def decode_scenario(data: Sequence[float]) -> Scenario:
+    """One ``sim/scenario`` message's data as a :class:`Scenario`; values past the known fields
+    (a newer writer's) are ignored. Raises ValueError when fields are missing."""
+    if len(data) < len(SCENARIO_FIELDS):
+        raise ValueError(
+            f"sim/scenario carries {len(data)} values, expected {len(SCENARIO_FIELDS)} "
+            f"({' '.join(SCENARIO_FIELDS)})"
+        )
+    return Scenario(*(float(value) for value in data[: len(SCENARIO_FIELDS)]))

@@ -17,7 +17,15 @@ from typing import Any
 
 from amos_common.diagnostics import DiagnosticsPublisher, Report
 from amos_common.lifecycle import run_node
-from amos_common.names import DEFAULT_NAMESPACE, NodeNames, Topics
+from amos_common.loggers import input_loggers
+from amos_common.names import (
+    DEFAULT_NAMESPACE,
+    WARN_THROTTLE_S,
+    NodeNames,
+    Scenario,
+    Topics,
+    decode_scenario,
+)
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
 from amos_common.robot import JOINT_NAMES
@@ -157,7 +165,9 @@ class RecorderNode(Node):
         super().__init__(NodeNames.RECORDER, **node_options)
         self.params = ValidatedParameters(self, PARAMETERS)
         self.table = TickTable()
-        self.scenario: tuple[float, ...] = ()
+        #: The newest sim/scenario message (None before the first).
+        self.scenario: Scenario | None = None
+        self._input_loggers = input_loggers(self, ("scenario",))
         self.ticks = 0
         self.wall_start = time.monotonic()
         self.sim_time = 0.0
@@ -237,10 +247,19 @@ class RecorderNode(Node):
         elif topic == Topics.JOINT_STATES and self._bag is not None:
             self._joint_states.append((_cdr_header_stamp_ns(data) or stamp, bytes(data)))
         elif topic == Topics.SCENARIO:
-            self.scenario = tuple(deserialize_message(data, Float32MultiArray).data)
-            self.table.update(**scenario_columns(self.scenario))
+            self._on_scenario(deserialize_message(data, Float32MultiArray).data)
         if self._bag is not None:
             self._bag.write(self._full_names[topic], stamp, data)
+
+    def _on_scenario(self, data: Any) -> None:
+        try:
+            self.scenario = decode_scenario(data)
+        except ValueError as error:
+            self._input_loggers["scenario"].warning(
+                f"{error}; keeping the previous one", throttle_duration_sec=WARN_THROTTLE_S
+            )
+            return
+        self.table.update(**scenario_columns(self.scenario))
 
     def _on_odom(
         self, t: float, x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float
@@ -268,7 +287,7 @@ class RecorderNode(Node):
 
     @property
     def finished(self) -> bool:
-        return len(self.scenario) >= 5 and self.scenario[4] > 0.5
+        return self.scenario is not None and self.scenario.is_finished
 
     def close(self) -> None:
         self.table.close_tick()

@@ -7,7 +7,7 @@ import math
 from collections import deque
 from pathlib import Path
 
-from amos_common.names import SCENARIO_FIELDS
+from amos_common.names import Scenario
 
 #: Columns of timeseries.csv, in order, with their meaning (also in the README).
 COLUMNS: dict[str, str] = {
@@ -30,17 +30,13 @@ COLUMNS: dict[str, str] = {
     "approach_speed": "the current attack's approach speed, m/s (sim/scenario)",
     "ended_by": "why the current or last attack ended, code (sim/scenario)",
 }
-#: The sim/scenario fields the table keeps (each a column of the same name), by their index in
-#: the message; looked up once here, as scenario_columns runs once a tick.
-_SCENARIO_INDEX = {
-    name: SCENARIO_FIELDS.index(name)
-    for name in ("attack", "phase", "sound_on", "approach_speed", "ended_by")
-}
+#: The sim/scenario fields the table keeps, each a column of the same name.
+SCENARIO_COLUMNS = ("attack", "phase", "sound_on", "approach_speed", "ended_by")
 
 
-def scenario_columns(data: tuple[float, ...]) -> dict[str, float]:
-    """The table's columns from one sim/scenario message (fields it lacks are left out)."""
-    return {name: data[index] for name, index in _SCENARIO_INDEX.items() if index < len(data)}
+def scenario_columns(scenario: Scenario) -> dict[str, float]:
+    """The table's columns from one decoded sim/scenario message."""
+    return {name: getattr(scenario, name) for name in SCENARIO_COLUMNS}
 
 
 #: How many closed rows back a late answer to a tick may still be recorded in its row.

@@ -192,16 +192,17 @@ def _progress_printer(config: ExperimentConfig, out: Callable[[str], None]) -> C
 
     def report(recorder: RecorderNode) -> None:
         rows = recorder.table.rows
-        if not rows or len(recorder.scenario) < 2:
+        scenario = recorder.scenario
+        if not rows or scenario is None:
             return
         row = rows[-1]
-        attack, phase = recorder.scenario[0], int(recorder.scenario[1])
+        attack = scenario.attack
         if attack == last["attack"] and row["t"] - last["t"] < PROGRESS_EVERY_S:
             return
         last.update(attack=attack, t=row["t"])
         out(
             f"[{config.profile}] attack {int(attack)} of {config.attacks} "
-            f"({SCENARIO_PHASES[phase]}), t = {row['t']:6.1f} s, rho1 = {row['rho1']:.2f}, "
+            f"({scenario.phase_name}), t = {row['t']:6.1f} s, rho1 = {row['rho1']:.2f}, "
             f"v = {row['v']:.2f}, speed = {row['forward_speed']:.3f} m/s, "
             f"predator {row['predator_distance']:.2f} m"
         )
@@ -216,9 +217,9 @@ def _learned_check(config: ExperimentConfig) -> Callable[[RecorderNode], bool]:
     pause = SCENARIO_PHASES.index("pause")
 
     def learned(recorder: RecorderNode) -> bool:
-        if not config.stop_when_learned or len(recorder.scenario) < 2:
+        if not config.stop_when_learned or recorder.scenario is None:
             return False
-        phase = int(recorder.scenario[1])
+        phase = int(recorder.scenario.phase)
         began = phase == pause and last["phase"] != pause
         last["phase"] = phase
         if not began or not recorder.table.rows:

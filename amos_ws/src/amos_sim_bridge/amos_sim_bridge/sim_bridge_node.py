@@ -28,16 +28,15 @@ from amos_common.diagnostics import (
 from amos_common.joint_command import CommandRefusedError, checked_command
 from amos_common.lifecycle import run_node
 from amos_common.names import (
-    ATTACK_ENDINGS,
     DEFAULT_NAMESPACE,
     SCENARIO_FIELDS,
-    SCENARIO_PHASES,
-    SCENARIO_PROTOCOLS,
+    SCENARIO_LABEL,
     TICK_RATE_HZ,
     WARN_THROTTLE_S,
     Frames,
     NodeNames,
     Topics,
+    encode_scenario,
 )
 from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
 from amos_common.qos import TICK_QOS
@@ -381,30 +380,18 @@ class SimBridgeNode(Node):
         self._distance_pub.publish(Float32(data=float(distance)))
         self._obstacle_pub.publish(Float32(data=float(self.sim.obstacle_distance())))
         scenario = Float32MultiArray()
-        scenario.layout.dim = [
-            MultiArrayDimension(
-                label="scenario:"
-                + " ".join(SCENARIO_FIELDS)
-                + " phases:"
-                + ",".join(SCENARIO_PHASES)
-                + " protocols:"
-                + ",".join(SCENARIO_PROTOCOLS)
-                + " endings:"
-                + ",".join(ATTACK_ENDINGS),
-                size=len(SCENARIO_FIELDS),
-                stride=len(SCENARIO_FIELDS),
-            )
-        ]
-        scenario.data = [
-            float(status.attack),
-            float(SCENARIO_PHASES.index(status.phase)),
-            float(status.sound_on),
-            float(status.tone_hz),
-            float(status.finished),
-            float(SCENARIO_PROTOCOLS.index(status.protocol)),
-            float(ATTACK_ENDINGS.index(status.ended_by)),
-            float(status.approach_speed_m_s),
-        ]
+        size = len(SCENARIO_FIELDS)
+        scenario.layout.dim = [MultiArrayDimension(label=SCENARIO_LABEL, size=size, stride=size)]
+        scenario.data = encode_scenario(
+            attack=status.attack,
+            phase=status.phase,
+            sound_on=status.sound_on,
+            tone_hz=status.tone_hz,
+            finished=status.finished,
+            protocol=status.protocol,
+            ended_by=status.ended_by,
+            approach_speed=status.approach_speed_m_s,
+        )
         self._scenario_pub.publish(scenario)
         # The controller's inputs come last so that every other topic of the tick is out first.
         self._aw_pub.publish(Float32(data=float(reading.aw)))
