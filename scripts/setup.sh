@@ -29,8 +29,8 @@ step() { amos_say "setup: $*"; }
 fail() { amos_die "setup failed at step '$1': $2"; }
 
 # Pins kept even where the system has its own copy: tools of this project, not libraries that
-# apt packages link against.
-AMOS_DEV_TOOLS=$'pytest\npytest-timeout\nhypothesis\nruff\npy-spy\ncolcon-common-extensions'
+# apt packages link against. mutmut: scripts/mutate.sh needs 3.x (a 2.x copy has another CLI).
+AMOS_DEV_TOOLS=$'pytest\npytest-timeout\nhypothesis\nruff\npy-spy\ncolcon-common-extensions\nmutmut'
 
 # amos_pybullet_wheel PIN PIP...: make sure pip finds a wheel of PIN (pybullet==X) for this
 # Python: PyPI's, or one built here from the source release once and kept in $wheel_cache.
