@@ -22,9 +22,8 @@ def test_the_emulated_robot_learns_and_escapes_as_in_simulation(tmp_path) -> Non
     assert result == json.loads((tmp_path / "metrics.json").read_text())
     assert result["robot"] == "emulated" and result["finished"], result
     # Checked first: a bridge that held its standing posture stopped walking, and then no
-    # figure below means anything. It does today (docs/experiment.md): bus_emulator answers
-    # from a thread of the process whose PyBullet step holds the GIL 5-14 ms, longer than the
-    # ~4 ms dynamixel_sdk waits for a reply, so reads falling on a step go unanswered.
+    # figure below means anything (it did while the emulator stepped PyBullet in the process
+    # that answers the bus: docs/experiment.md).
     assert not result["bridge_held"], result["bridge_first_errors"]
     attacks = result["attacks"]
     assert [a["index"] for a in attacks] == [1, 2, 3, 4, 5, 6], attacks

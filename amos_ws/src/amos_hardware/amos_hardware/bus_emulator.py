@@ -9,7 +9,8 @@ adapter would (the client's next read or write raises ``serial.SerialException``
 :meth:`EmulatorLink.replug` opens a new pty behind the same path.
 
 Physics: ``first-order`` steps every servo's own motion model at 100 Hz of wall time; ``sim``
-runs the PyBullet simulation (``amos_sim_bridge.simulation``, imported only then) at
+runs the PyBullet simulation (``amos_sim_bridge.simulation``, imported only then, in a child
+process so that its steps never hold up a reply), stepped after each goal write at up to
 ``--rate-hz``: the goals of torque-enabled servos are its joint command (servo k in ascending
 ID order = joint k of ``JOINT_NAMES``, identity calibration), a servo with torque off holds
 its present position as its target (PyBullet has no limp servo here), and the joint states and
@@ -38,7 +39,7 @@ import time
 import tty
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 from amos_hardware import control_table as ct
 from amos_hardware import protocol as p
@@ -286,20 +287,87 @@ def _json_number(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+@dataclasses.dataclass(frozen=True)
+class WorldState:
+    """What the simulated world hands back after a step: joint positions (rad), velocities
+    (rad/s), efforts (N m) in JOINT_NAMES order, and the 20 sensor values."""
+
+    positions: list[float]
+    velocities: list[float]
+    efforts: list[float]
+    sensors: list[float]
+
+
+def simulated_world(connection: Any, rate_hz: float, seed: int, log_path: str | None) -> None:
+    """The PyBullet AMOS with the predator scenario, in a process of its own: each joint command
+    received is applied and stepped, and the new state sent back; None ends it. Only here is the
+    simulator imported."""
+    import numpy as np
+    from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops it (a Ctrl-C reaches both)
+    sim = AmosSimulation(SimConfig(rate_hz=rate_hz), ScenarioConfig(), seed=seed)
+    log = open(log_path, "w", encoding="utf-8") if log_path else None
+    try:
+        connection.send(_world_state(sim))
+        while (command := connection.recv()) is not None:
+            sim.apply_command(np.asarray(command))
+            sim.step()
+            connection.send(_world_state(sim))
+            if log is not None:
+                log.write(json.dumps(_scenario_record(sim)) + "\n")
+                log.flush()
+    except EOFError:
+        pass  # the emulator went away
+    finally:
+        sim.close()
+        if log is not None:
+            log.close()
+
+
+def _world_state(sim: Any) -> WorldState:
+    positions, velocities, efforts = sim.joint_states()
+    return WorldState(
+        [float(x) for x in positions],
+        [float(x) for x in velocities],
+        [float(x) for x in efforts],
+        [float(v) for v in sim.sensors().values],
+    )
+
+
+def _scenario_record(sim: Any) -> dict[str, Any]:
+    status = dataclasses.asdict(sim.scenario_status())
+    position, orientation = sim.body_pose()
+    return {
+        "sim_time": sim.time,
+        "wall_time": time.time(),
+        "tick": sim.tick,
+        **{k: (_json_number(v) if isinstance(v, float) else v) for k, v in status.items()},
+        "predator_distance_m": _json_number(sim.predator_distance()),
+        "body_position": [float(x) for x in position],
+        "body_orientation_xyzw": [float(x) for x in orientation],
+    }
+
+
 class SimPhysics(PhysicsThread):
-    """The PyBullet AMOS with the predator scenario behind the servos and the sensor board."""
+    """The PyBullet AMOS behind the servos and the sensor board.
+
+    The simulation runs in a child process (:func:`simulated_world`): a PyBullet step holds its
+    process's Python lock for milliseconds, longer than the bridge waits for a reply, and in the
+    bus's own process every read falling into a step would go unanswered. This thread sends the
+    joint command and copies the state back; it waits for the child without the lock."""
 
     def __init__(
         self,
         bus: BusEmulator,
         rate_hz: float = 14.0,
         seed: int = 0,
-        scenario_log: TextIO | None = None,
+        scenario_log: str | os.PathLike[str] | None = None,
     ) -> None:
         super().__init__(rate_hz, "bus-emulator-sim")
-        # Only this mode needs the simulator (and PyBullet): imported here, not at the top.
+        import multiprocessing
+
         from amos_common.robot import JOINT_NAMES
-        from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 
         servo_ids = sorted(bus.servos)
         if len(servo_ids) > len(JOINT_NAMES):
@@ -308,18 +376,28 @@ class SimPhysics(PhysicsThread):
         self.joint_count = len(JOINT_NAMES)
         #: Servo ID of each joint, JOINT_NAMES order (joints past the servos hold 0).
         self.servo_of_joint = servo_ids
-        self.sim = AmosSimulation(SimConfig(rate_hz=rate_hz), ScenarioConfig(), seed=seed)
-        self.scenario_log = scenario_log
-        self._copy_back(initial=True)
+        context = multiprocessing.get_context("spawn")  # no fork of a process with threads
+        self._connection, child = context.Pipe()
+        log = None if scenario_log is None else os.fspath(scenario_log)
+        self._world = context.Process(
+            target=simulated_world, args=(child, rate_hz, seed, log), daemon=True
+        )
+        self._world.start()
+        child.close()
+        self._copy_back(self._connection.recv(), initial=True)
 
     def close(self) -> None:
-        self.sim.close()
+        with contextlib.suppress(BrokenPipeError, OSError):
+            self._connection.send(None)
+        self._world.join(timeout=10.0)
+        if self._world.is_alive():
+            self._world.kill()
+        self._connection.close()
 
     def _run(self) -> None:
         """Step once per goal write, at most at ``rate_hz``, and at ``rate_hz`` while no goals
-        come (a limp robot). A simulation step holds the Python lock for several milliseconds,
-        longer than the bridge waits for a reply; stepping right after the tick's goal write
-        puts it in the gap before the bridge's next read, so no read falls into it."""
+        come (a limp robot): the state changes in the gap after the bridge's tick, as a
+        simulation's would between two of its ticks."""
         last = time.monotonic()
         while not self._stopping.is_set():
             written = self.bus.goals_written.wait(timeout=self.period_s)
@@ -344,47 +422,29 @@ class SimPhysics(PhysicsThread):
         return command
 
     def step(self) -> None:
-        import numpy as np
+        try:
+            self._connection.send(self.command())
+            state = self._connection.recv()
+        except (EOFError, BrokenPipeError, OSError):
+            self._stopping.set()  # the simulation process is gone: nothing moves any more
+            return
+        self._copy_back(state)
 
-        self.sim.apply_command(np.asarray(self.command()))
-        self.sim.step()
-        self._copy_back()
-        if self.scenario_log is not None:
-            self._log()
-
-    def _copy_back(self, initial: bool = False) -> None:
-        positions, velocities, efforts = self.sim.joint_states()
-        values = self.sim.sensors().values
+    def _copy_back(self, state: WorldState, initial: bool = False) -> None:
         with self.bus.lock:
             self.bus.tick()
             for joint, servo_id in enumerate(self.servo_of_joint):
                 servo = self.bus.servo(servo_id)
-                amperes = efforts[joint] / ct.TORQUE_CONSTANT_NM_PER_A
+                amperes = state.efforts[joint] / ct.TORQUE_CONSTANT_NM_PER_A
                 servo.set_present_state(
-                    radians_to_counts(positions[joint]),
-                    round(velocities[joint] / ct.RAD_S_PER_VELOCITY_UNIT),
+                    radians_to_counts(state.positions[joint]),
+                    round(state.velocities[joint] / ct.RAD_S_PER_VELOCITY_UNIT),
                     round(amperes / ct.AMPERE_PER_CURRENT_UNIT),
                 )
                 if initial:
                     servo.set(ct.GOAL_POSITION, servo.present_position)  # as at power-on
             if self.bus.sensor_board is not None:
-                self.bus.sensor_board.set_values([float(v) for v in values])
-
-    def _log(self) -> None:
-        assert self.scenario_log is not None
-        status = dataclasses.asdict(self.sim.scenario_status())
-        position, orientation = self.sim.body_pose()
-        record: dict[str, Any] = {
-            "sim_time": self.sim.time,
-            "wall_time": time.time(),
-            "tick": self.sim.tick,
-            **{k: (_json_number(v) if isinstance(v, float) else v) for k, v in status.items()},
-            "predator_distance_m": _json_number(self.sim.predator_distance()),
-            "body_position": [float(x) for x in position],
-            "body_orientation_xyzw": [float(x) for x in orientation],
-        }
-        self.scenario_log.write(json.dumps(record) + "\n")
-        self.scenario_log.flush()
+                self.bus.sensor_board.set_values(state.sensors)
 
 
 # --- the control FIFO ----------------------------------------------------------------------
@@ -545,10 +605,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     with contextlib.ExitStack() as stack:
         physics: PhysicsThread
         if args.physics == "sim":
-            log = None
-            if args.scenario_log:
-                log = stack.enter_context(open(args.scenario_log, "w", encoding="utf-8"))
-            sim = SimPhysics(bus, rate_hz=args.rate_hz, seed=args.seed, scenario_log=log)
+            sim = SimPhysics(
+                bus, rate_hz=args.rate_hz, seed=args.seed, scenario_log=args.scenario_log
+            )
             stack.callback(sim.close)
             physics = sim
         else:

@@ -22,6 +22,7 @@ import numpy as np
 from amos_common.diagnostics import ERROR, WARN, DiagnosticsPublisher, Report
 from amos_common.joint_command import CommandRefusedError, checked_command
 from amos_common.lifecycle import run_node
+from amos_common.loggers import input_loggers
 from amos_common.names import DEFAULT_NAMESPACE, TICK_RATE_HZ, WARN_THROTTLE_S, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import TICK_QOS
@@ -155,12 +156,19 @@ def _calibration_of(values: dict[str, Any]) -> Calibration:
 
 
 class HardwareBridgeNode(Node):
-    """The servo bus and the sensor board as the controller's topics, with arming and E-stop."""
+    """The real AMOS (the servo bus and the sensor board) as the controller's topics: publishes
+    joint_states and the sensors each tick, writes joint_commands to the servos once armed
+    (``~/torque_on``), goes limp on ``~/torque_off`` and holds the standing posture when a servo
+    or the commands fail."""
 
     def __init__(self, **node_options: Any) -> None:
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NODE_NAME, **node_options)
-        self.params = ValidatedParameters(self, PARAMETERS, on_change=_check_combination)
+        self.params = ValidatedParameters(
+            self, PARAMETERS, check=_check_combination, apply=self._apply_parameters
+        )
+        # One logger per input, so that one faulty input's throttled warning never hides another's.
+        self._input_loggers = input_loggers(self, ("joint_commands",))
         self.calibration = _calibration_of(self.params.values)
         self._ids = self.calibration.ids
         self._joint_of = dict(zip(self._ids, JOINT_NAMES))
@@ -198,7 +206,6 @@ class HardwareBridgeNode(Node):
         self.create_service(Trigger, "~/torque_on", self._on_torque_on)
         self.create_service(Trigger, "~/torque_off", self._on_torque_off)
         self.create_service(Trigger, "~/reboot", self._on_reboot)
-        self.add_post_set_parameters_callback(self._apply_parameters)
         self.create_timer(self._period, self._tick)
         self.get_logger().info(
             f"servo bus {self.params['port']} at {self.params['baud_rate']} bit/s, servos "
@@ -208,9 +215,11 @@ class HardwareBridgeNode(Node):
         )
         self._open_bus(time.monotonic())
 
-    def _apply_parameters(self, _parameters: list[Any]) -> None:
-        self.supervisor.command_timeout_s = self.params["command_timeout_s"]
-        self.supervisor.arm_duration_s = self.params["arm_duration_s"]
+    def _apply_parameters(self, values: dict[str, Any]) -> None:
+        """A change of the two parameters that may change while running (the supervisor was
+        built with their start-up values)."""
+        self.supervisor.command_timeout_s = values["command_timeout_s"]
+        self.supervisor.arm_duration_s = values["arm_duration_s"]
 
     # --- the port ------------------------------------------------------------------------
     def _open_bus(self, now: float) -> bool:
@@ -248,7 +257,7 @@ class HardwareBridgeNode(Node):
             target = checked_command(message.name, message.position, self._target)
         except CommandRefusedError as error:
             self._count("commands_refused")
-            self.get_logger().warning(
+            self._input_loggers["joint_commands"].warning(
                 f"joint command refused ({error}); holding the previous one",
                 throttle_duration_sec=WARN_THROTTLE_S,
             )
