@@ -4,7 +4,7 @@ Two fully connected tanh neurons H1, H2 with no bias, updated once per control t
 
     a(t+1) = W(v) · tanh(a(t)),    o(t) = tanh(a(t)),    W = [[w11, w12], [w21, w22]]
 
-The learner output ``v`` modulates the weights. Two profiles (model.md §4):
+The learner output ``v`` modulates the weights. Two profiles (docs/model.md §4):
 
 ``paper`` — the weights exactly as printed in the paper::
 

@@ -1,7 +1,7 @@
 """The five input neurons I1..I5 of the locomotion control and their fixed overrides.
 
 I1 triggers the self-protective reflex; I2 inhibits the lateral (FTi) stroke; I3 switches the
-phase of the PSN; I4 and I5 drive the right and the left VRN (model.md §3). Which values a
+phase of the PSN; I4 and I5 drive the right and the left VRN (docs/model.md §3). Which values a
 walking pattern gives them is in :mod:`amos_cpg.patterns`.
 """
 

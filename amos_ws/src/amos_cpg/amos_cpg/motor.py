@@ -1,6 +1,6 @@
 """Input neurons, motor neurons and the whole locomotion network, one tick at a time.
 
-Signal flow per tick (model.md §3)::
+Signal flow per tick (docs/model.md §3)::
 
     v, pattern ─► I1..I5 (amos_cpg.patterns; reactive: turned away from obstacles; overrides)
     v ─► CPG (c0, c1) ─► PSN (p10, p11; I3 swaps) ─┬─► p10 ─► CTr premotor, FTi clearance

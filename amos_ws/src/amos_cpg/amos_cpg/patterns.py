@@ -21,7 +21,7 @@ and the motion sets the inputs (R = D·right, Lf = D·left, L = D·lateral)::
     I4 = −σ·R,  I5 = −σ·Lf         stepping: σ keeps the TC stroke in the asked direction
 
 ``forward`` is the experiment's setting, I1 = 0, I2 = 1, I3 = 1, I4 = I5 = −D, exactly the
-profiles' inputs of model.md §4 (:func:`drive_inputs`).
+profiles' inputs of docs/model.md §4 (:func:`drive_inputs`).
 
 Reactive obstacle avoidance (cpg_node ``reactive``) changes the motion before it becomes inputs,
 with the obstacle neurons' outputs ``o_L``, ``o_R`` in [0, 1] (``amos_preprocess.obstacle``):

@@ -1,7 +1,7 @@
 """The phase switching network (PSN) between the CPG and the CTr and FTi (and VRN) pathways.
 
 A feed-forward network of twelve tanh neurons, updated synchronously once per tick, so each
-layer adds one tick of delay (model.md §3, the AMOS II values). With activations ``n`` and
+layer adds one tick of delay (docs/model.md §3, the AMOS II values). With activations ``n`` and
 outputs ``σ(n) = tanh(n)``, CPG outputs ``c0, c1`` and phase input ``I3``::
 
     n0 = −I3 + 1                     n1 = I3

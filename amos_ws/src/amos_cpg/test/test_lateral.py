@@ -109,7 +109,7 @@ def test_the_psn_makes_fti_lag_ctr_by_a_quarter_period_or_lead_it_by_i3(pattern,
 
 def test_the_stride_of_the_lateral_stroke_grows_with_v():
     """y_F = 1 − I2 goes 0.5 → 1 from v = 0 to v = 1: the FTi VRN gives 0.47 → 0.70 of its
-    rhythm (model.md §3), so the FTi swing grows about 1.4 times."""
+    rhythm (docs/model.md §3), so the FTi swing grows about 1.4 times."""
     rest, _, _ = _run("sideways_left", 0.0)
     fast, _, _ = _run("sideways_left", 1.0)
     swing = [np.ptp(_joint(q, "FL2")) for q in (rest, fast)]

@@ -190,7 +190,7 @@ def test_escape_drive_above_one_moves_the_joints_exactly_as_one():
 
 
 def test_paper_profile_at_full_drive_only_lifts_the_legs():
-    """model.md §4 item 2: I4 = I5 = −1 + v is 0 at v = 1, so the VRNs give no TC swing."""
+    """docs/model.md §4 item 2: I4 = I5 = −1 + v is 0 at v = 1, so the VRNs give no TC swing."""
     q = _run(1.0, "paper")
     for leg in LEGS:
         assert np.ptp(_joint(q, f"T{leg}")) == 0.0

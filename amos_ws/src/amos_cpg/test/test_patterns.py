@@ -52,7 +52,7 @@ def test_an_unknown_pattern_is_refused_with_the_valid_names():
 @pytest.mark.parametrize("profile", PROFILES)
 @pytest.mark.parametrize("v", [-1.0, 0.0, 0.17, 0.35, 0.7, 1.0, 1.35, 3.0])
 def test_forward_is_exactly_the_profiles_experiment_setting(profile, v):
-    """model.md §4: paper I4 = I5 = −1 + v; escape −(1 + v_loc)/2; I1 = 0, I2 = I3 = 1."""
+    """docs/model.md §4: paper I4 = I5 = −1 + v; escape −(1 + v_loc)/2; I1 = 0, I2 = I3 = 1."""
     expected = -1.0 + v if profile == "paper" else -(1.0 + min(max(v, 0.0), 1.0)) / 2.0
     assert pattern_inputs("forward", v, profile) == LocomotionInputs(0, 1, 1, expected, expected)
     assert drive_inputs(v, profile) == pattern_inputs("forward", v, profile)

@@ -1,4 +1,4 @@
-"""Input filters of the learner: ICO's resonator (Porr & Wörgötter 2006) or none (model.md §2).
+"""Input filters of the learner: ICO's resonator (Porr & Wörgötter 2006) or none (docs/model.md §2).
 
 In ICO learning as its authors define it, each input x_j is passed through a band-pass
 resonator before it is correlated, u_j = x_j * h, with the impulse response

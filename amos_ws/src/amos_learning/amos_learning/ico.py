@@ -24,7 +24,7 @@ is computed with the new rho1: the attack that teaches the weight already uses i
 the first sample" is taken as 0, so a US that is already on at the first sample counts as an
 onset.
 
-Bounded learning (ours, docs/model.md §2 and D13; the paper has no bound): rho1 stops at the
+Bounded learning (ours, docs/model.md §2, D13; the paper has no bound): rho1 stops at the
 ceiling ``rho1_max``,
 
     rho1(t) = min(rho1(t-1) + mu * u1(t) * du0(t), rho1_max),

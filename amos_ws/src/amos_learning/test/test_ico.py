@@ -83,7 +83,7 @@ def test_enabling_learning_again_resumes_learning() -> None:
 
 
 def test_rho1_stops_at_its_ceiling_however_many_attacks_are_paired() -> None:
-    """model.md D13: each paired attack adds mu until rho1_max, then nothing; v on the sound
+    """docs/model.md D13: each paired attack adds mu until rho1_max, then nothing; v on the sound
     alone is then rho1_max and never more (the paper's rule would reach 0.35 * 30 = 10.5)."""
     learner = IcoLearner(mu=0.35, rho1_max=1.2)
     rho1_after_attacks = []
@@ -237,7 +237,7 @@ def test_rho1_grows_by_mu_per_paired_onset_and_never_decreases(
         previous_us = u0
         assert learner.rho1 >= previous_rho1
         previous_rho1 = learner.rho1
-    # Each paired onset adds mu, up to the ceiling (model.md §2, D13).
+    # Each paired onset adds mu, up to the ceiling (docs/model.md §2, D13).
     assert learner.rho1 == pytest.approx(min(mu * paired_onsets, DEFAULT_RHO1_MAX))
 
 

@@ -60,7 +60,7 @@ def test_rho1_never_decreases_and_v_stays_finite_for_any_sequence(
             assert gain == pytest.approx(min(rule, rho1_max - rho1_before), abs=1e-12)
         else:
             assert gain == 0.0
-        assert learner.rho1 <= rho1_max  # the ceiling (model.md D13)
+        assert learner.rho1 <= rho1_max  # the ceiling (docs/model.md D13)
         assert math.isfinite(learner.rho1) and math.isfinite(v)
         assert v == learner.v == pytest.approx(rho0 * u0 + learner.rho1 * u1, abs=1e-9)
         assert abs(v) <= abs(rho0) + rho1_max + 1e-9
