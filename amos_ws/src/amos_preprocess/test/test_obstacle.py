@@ -24,9 +24,33 @@ def test_golden_thresholds_of_the_default_weights(measured):
     """With W_s = 6 the folds lie at drives −2.585 and −3.415 (model of one logistic neuron):
     on at x = (−2.585 + 3.685)/5.5 = 0.200, off at (−3.415 + 3.685)/5.5 = 0.049; the slow
     ramps (1e-4 per tick) measure 0.213 and 0.045 (the neuron lags the ramp)."""
-    assert measured["on_threshold"] == pytest.approx(0.213, abs=0.002)
-    assert measured["off_threshold"] == pytest.approx(0.045, abs=0.002)
-    assert measured["hysteresis_width"] == pytest.approx(0.168, abs=0.003)
+    pin = "regression pin, measured by measure_obstacle_characteristics on this code"
+    assert measured["on_threshold"] == pytest.approx(0.213, abs=0.002), pin
+    assert measured["off_threshold"] == pytest.approx(0.045, abs=0.002), pin
+    assert measured["hysteresis_width"] == pytest.approx(0.168, abs=0.003), pin
+
+
+def _folds_of_one_neuron(self_weight: float) -> tuple[float, float]:
+    """The drives d at which a = W sigma(a) + d gains or loses its 'on' fixed point: where
+    W sigma'(a) = 1, i.e. sigma = (1 -/+ sqrt(1 - 4/W)) / 2 (worked by hand, not by the module)."""
+    root = math.sqrt(1.0 - 4.0 / self_weight)
+    drives = []
+    for s in ((1.0 - root) / 2.0, (1.0 + root) / 2.0):
+        a = math.log(s / (1.0 - s))
+        drives.append(a - self_weight * s)
+    return drives[0], drives[1]
+
+
+def test_the_thresholds_lie_beside_the_folds_of_the_bistable_neuron(measured):
+    """An independent oracle for the pins above: the slow ramp switches on just after the upper
+    fold and off just before the lower one (the neuron lags the ramp, and the other neuron's
+    resting activity inhibits a little), never on the wrong side of a fold."""
+    w = DEFAULT_OBSTACLE_WEIGHTS
+    switch_on, switch_off = _folds_of_one_neuron(w.self_weight)
+    x_on = (switch_on - w.bias) / w.input_weight  # 0.200 with the defaults
+    x_off = (switch_off - w.bias) / w.input_weight  # 0.049
+    assert x_on <= measured["on_threshold"] <= x_on + 0.02
+    assert x_off - 0.01 <= measured["off_threshold"] <= x_off
 
 
 def test_golden_timing_of_the_default_weights(measured):
