@@ -4,7 +4,7 @@
 # own; resumable (rerun the same command to go on); writes DIR/sweep.csv (one row per run),
 # DIR/summary.csv and DIR/summary.png. With --scheduler the runs go to an existing Dask
 # cluster. `sweep.sh --help` lists every option; docs/science.md shows what it is for.
-# sweep.sh --science DIR runs the studies of docs/science.md and draws their figures.
+# sweep.sh --science --out DIR runs the studies of docs/science.md and draws their figures.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"

@@ -19,8 +19,10 @@ In discrete time with the one-step difference du0(t) = u0(t) - u0(t-1), one tick
     v(t)    = rho0 * u0(t) + rho1(t) * u1(t),
 
 so a US onset (0 -> 1 in one tick) while the CS is on adds exactly mu to rho1 (0.35 per paired
-attack with the paper's mu), and rho1 never decreases. Within a tick rho1 is updated first and v
-is computed with the new rho1: the attack that teaches the weight already uses it. The US "before
+attack with the paper's mu), and rho1 never decreases (with the resonator of filters.py the
+filtered CS can dip below 0 after the sound, and rho1 then falls a little). Within a tick rho1
+is updated first and v is computed with the new rho1: the attack that teaches the weight
+already uses it. The US "before
 the first sample" is taken as 0, so a US that is already on at the first sample counts as an
 onset.
 
@@ -61,7 +63,7 @@ DEFAULT_RHO0 = 1.0
 #: Ours (the paper has no bound): the ceiling of rho1. v = rho1 on the sound alone; the escape
 #: profile uses v only up to 1 (it clips v to [0, 1]), and the paper profile walks fastest near
 #: v = 2 (0.24 m/s at v = 2.1) and slower beyond it (0.07 m/s at 4, standing still at 6), so a
-#: larger rho1 has no use; the paper's experiment needs rho1 = 1.40 (docs/model.md §4).
+#: larger rho1 has no use; the paper's profile learns to rho1 = 1.75 (docs/model.md §4).
 DEFAULT_RHO1_MAX = 2.0
 
 

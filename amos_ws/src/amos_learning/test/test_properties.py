@@ -2,8 +2,8 @@
 
 test_ico.py checks binary inputs (rho1 = mu per paired onset); these take graded inputs, bad
 samples mixed in, the learn flag and learning_enabled switched at random, and any usable
-settings: rho1 never decreases, grows by mu·CS·(rise of US) per tick up to its ceiling rho1_max,
-and v stays finite, equal to rho0·u0 + rho1·u1 and within |rho0| + rho1_max.
+settings (no input filter): rho1 never decreases, grows by mu·CS·(rise of US) per tick up to
+its ceiling rho1_max, and v stays finite, equal to rho0·u0 + rho1·u1 and within |rho0| + rho1_max.
 """
 
 from __future__ import annotations

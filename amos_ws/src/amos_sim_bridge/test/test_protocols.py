@@ -224,7 +224,7 @@ def test_other_tone_plays_1_khz_which_aw_barely_hears(timelines) -> None:
     sound = line.array("sound")
     assert sound.any() and set(line.array("tone")[sound]) == {OTHER_TONE_HZ}
     # AW's band-pass (0.8 octave around 300 Hz) passes 1 kHz at exp(-(log2(1000/300))^2 /
-    # (2*0.8^2)) = 0.06 of a 300 Hz tone: far below the preprocessing's on-threshold 0.42.
+    # (2*0.8^2)) = 0.095 of a 300 Hz tone: far below the preprocessing's on-threshold 0.42.
     assert line.array("aw")[sound].max() < 0.25
     assert timelines["delay"].array("aw")[timelines["delay"].array("sound")].min() > 0.6
 
