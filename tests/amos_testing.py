@@ -22,6 +22,7 @@ import rclpy
 from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import Topics
 from amos_common.qos import TICK_QOS
+from amos_experiment.node_launch import start_node, stop_nodes
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
 from rclpy.context import Context
@@ -379,40 +380,31 @@ def start_bridge(graph: Graph, **parameters: Any) -> Any:
 
 
 class NodeProcess:
-    """One executable started through scripts/ros2run.sh, as a user would start it."""
+    """One executable started through scripts/ros2run.sh, as a user would start it, in a
+    session of its own (``node_launch.start_node``) that ends when the test run does."""
 
     def __init__(self, package: str, executable: str, *ros_args: str, log_dir: Path) -> None:
         self.name = executable
         self.stdout_path = log_dir / f"{executable}.{os.getpid()}.{id(self)}.out"
-        self._out = open(self.stdout_path, "w")
         command = [str(ROOT / "scripts" / "ros2run.sh"), package, executable]
         if ros_args:
             command += ["--ros-args", *ros_args]
-        self.process = subprocess.Popen(
-            command,
-            stdout=self._out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-            preexec_fn=die_with_parent,
-        )
+        self.process = start_node(command, self.stdout_path, preexec_fn=die_with_parent)
 
     def output(self) -> str:
-        if not self._out.closed:
-            self._out.flush()
         return self.stdout_path.read_text()
 
     def send_signal(self, signum: int) -> None:
         self.process.send_signal(signum)
 
     def stop(self, signum: int = signal.SIGINT, timeout_s: float = 15.0) -> int:
-        if self.process.poll() is None:
-            self.process.send_signal(signum)
-            try:
-                self.process.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                self._out.write(f"\n[test] still running {timeout_s} s after {signum!r}:\n")
-                self._out.write(stack_dump(self.process.pid))
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait()
-        self._out.close()
+        """``signum`` to the script alone (that it passes the signal on is under test), then,
+        after ``timeout_s``, its stacks into the output and SIGKILL to its session."""
+
+        def report_stuck(process: subprocess.Popen) -> None:
+            with open(self.stdout_path, "a") as out:
+                out.write(f"\n[test] still running {timeout_s} s after {signum!r}:\n")
+                out.write(stack_dump(process.pid))
+
+        stop_nodes([self.process], timeout_s, signum, report_stuck, whole_group=False)
         return self.process.returncode

@@ -60,11 +60,14 @@ amos_activate() {
 }
 
 # Claim a ROS_DOMAIN_ID no other amos-ros run on this machine holds, for as long as this
-# shell lives (an flock on a file per id, released when the shell exits).
+# shell lives (an flock on a file per id, released when the shell exits). The ids and their
+# lock files are amos_experiment.domains', the claim sweeps make too: call after amos_activate.
 amos_claim_domain() {
-  local id lock
-  for id in $(seq 101 232); do
-    lock="/tmp/amos-ros-domain-$id.lock"
+  local id lock candidate candidates
+  mapfile -t candidates < <(python -m amos_experiment.domains)
+  [ "${#candidates[@]}" -gt 0 ] || amos_die "no ROS domains from python -m amos_experiment.domains"
+  for candidate in "${candidates[@]}"; do
+    read -r id lock <<< "$candidate"
     exec {AMOS_DOMAIN_FD}>"$lock" || continue
     if flock -n "$AMOS_DOMAIN_FD"; then
       export ROS_DOMAIN_ID="$id"
@@ -72,7 +75,7 @@ amos_claim_domain() {
     fi
     exec {AMOS_DOMAIN_FD}>&-
   done
-  amos_die "no free ROS_DOMAIN_ID in 101..232"
+  amos_die "no free ROS_DOMAIN_ID in ${candidates[0]%% *}..${candidates[-1]%% *}"
 }
 
 # What a run needs: set up when needed, activate, and a ROS_DOMAIN_ID of its own unless the

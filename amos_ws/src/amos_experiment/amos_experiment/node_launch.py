@@ -85,13 +85,28 @@ def start_node(
     *,
     append: bool = False,
     env: dict[str, str] | None = None,
+    preexec_fn: Callable[[], None] | None = None,
 ) -> subprocess.Popen:
-    """Start ``command`` in a session of its own, its output to ``log_path`` (appended to with
-    ``append``, so that a restarted node keeps the first run's output)."""
+    """Start ``command`` in a session of its own (its process group: :func:`stop_nodes` and
+    :func:`kill_group` reach every process it starts), its output to ``log_path`` (appended to
+    with ``append``, so that a restarted node keeps the first run's output); ``preexec_fn`` runs
+    in the child before the command."""
     with open(log_path, "a" if append else "w") as log:
         return subprocess.Popen(
-            list(command), stdout=log, stderr=subprocess.STDOUT, start_new_session=True, env=env
+            list(command),
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            env=env,
+            preexec_fn=preexec_fn,
         )
+
+
+def kill_group(process: subprocess.Popen) -> None:
+    """SIGKILL to the session :func:`start_node` started ``process`` in (none if it is gone);
+    the caller reaps ``process``."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
 
 
 def stop_nodes(
@@ -99,21 +114,26 @@ def stop_nodes(
     timeout_s: float = STOP_TIMEOUT_S,
     signum: int = signal.SIGINT,
     on_stuck: Callable[[subprocess.Popen], None] | None = None,
+    *,
+    whole_group: bool = True,
 ) -> None:
     """``signum`` to the session of each process still running (so that a launcher that does
-    not exec, like ros2 run on an installed ROS, passes it on), then SIGKILL after
+    not exec, like ros2 run on an installed ROS, passes it on; with ``whole_group=False`` to the
+    process alone, for a test that the launcher passes it on), then SIGKILL to the session after
     ``timeout_s``; ``on_stuck(process)`` is called just before a process is killed."""
     processes = list(processes)
     for process in processes:
         if process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signum)
+            if whole_group:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(process.pid, signum)
+            else:
+                process.send_signal(signum)
     for process in processes:
         try:
             process.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
             if on_stuck is not None:
                 on_stuck(process)
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signal.SIGKILL)
+            kill_group(process)
             process.wait()

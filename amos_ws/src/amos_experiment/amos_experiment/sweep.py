@@ -5,10 +5,11 @@
         [--set EXE:NAME=VALUE ...] [--jobs 2 | --scheduler ADDRESS] [--processes]
 
 (``scripts/sweep.sh`` runs it in the project's environment.) Every grid point is run once per
-seed, each run in a process of its own with a ROS domain of its own (claimed with the same
-lock files as scripts/lib/common.sh, so sweeps, experiments and test runs on one machine never
-share one), and written to ``DIR/runs/<run id>/``: spec.json, run.log, metrics.json,
-timeseries.csv (and, with ``--keep-recordings``, the recording bag/ and figure.png), result.json.
+seed, each run in a process of its own with a ROS domain of its own (claimed as
+``amos_experiment.domains`` says, as scripts/lib/common.sh claims them, so sweeps, experiments
+and test runs on one machine never share one), and written to ``DIR/runs/<run id>/``:
+spec.json, run.log, metrics.json, timeseries.csv (and, with ``--keep-recordings``, the
+recording bag/ and figure.png), result.json.
 
 - Several at once: ``--jobs N`` runs (default 2) on this machine, or, with ``--scheduler
   ADDRESS``, as tasks of an existing Dask cluster (Dask's distributed scheduler; each worker
@@ -26,15 +27,12 @@ timeseries.csv (and, with ``--keep-recordings``, the recording bag/ and figure.p
 from __future__ import annotations
 
 import argparse
-import contextlib
 import csv
-import fcntl
 import hashlib
 import json
 import math
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -44,6 +42,9 @@ from dataclasses import dataclass, field
 from itertools import product
 from pathlib import Path
 from typing import Any
+
+from amos_experiment.domains import DomainClaim
+from amos_experiment.node_launch import kill_group, start_node
 
 #: Grid dimensions: name -> (where the value goes, parameter name, type). "config" is a field
 #: of ExperimentConfig; "bridge" and "ico" are node parameters.
@@ -59,9 +60,6 @@ DIMENSIONS: dict[str, tuple[str, str, type]] = {
     "input_filter": ("ico", "input_filter", str),
     "rho1_initial": ("ico", "rho1_initial", float),
 }
-#: ROS domains a run may claim, and the lock files that claim them (as scripts/lib/common.sh).
-DOMAINS = range(101, 233)
-DOMAIN_LOCK = "/tmp/amos-ros-domain-{}.lock"
 #: Wall-clock limit of one run (s) unless --timeout says otherwise.
 DEFAULT_RUN_TIMEOUT_S = 1800.0
 #: Child processes of the runs under way in this process (stopped if the sweep is interrupted).
@@ -207,27 +205,6 @@ class Grid:
 # --- one run ------------------------------------------------------------------------------
 
 
-class DomainClaim:
-    """A ROS_DOMAIN_ID no other amos-ros run on this host holds, for the ``with`` block (an
-    flock on the same per-id lock files as scripts/lib/common.sh)."""
-
-    def __enter__(self) -> int:
-        for domain in DOMAINS:
-            handle = open(DOMAIN_LOCK.format(domain), "w")
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                handle.close()
-                continue
-            self._handle = handle
-            self.domain = domain
-            return domain
-        raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAINS.start}..{DOMAINS.stop - 1}")
-
-    def __exit__(self, *exc: object) -> None:
-        self._handle.close()
-
-
 def _last_lines(path: Path, lines: int = 3) -> str:
     """The last non-empty lines of a log, the last first (where a traceback says what failed)."""
     try:
@@ -264,25 +241,17 @@ def run_one(spec_data: dict[str, Any], run_dir: str) -> dict[str, Any]:
         )
         environment.pop("ROS_STATIC_PEERS", None)
         command = [sys.executable, "-m", "amos_experiment.sweep", "--run-one", str(folder)]
-        with open(folder / "run.log", "w") as log:
-            process = subprocess.Popen(
-                command,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                env=environment,
-                start_new_session=True,
-            )
-            _RUNNING.add(process)
-            try:
-                code = process.wait(timeout=spec.timeout_s + 120.0)
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
-                code = None
-                error = f"timed out after {spec.timeout_s + 120.0:.0f} s"
-            finally:
-                _RUNNING.discard(process)
+        process = start_node(command, folder / "run.log", env=environment)
+        _RUNNING.add(process)
+        try:
+            code = process.wait(timeout=spec.timeout_s + 120.0)
+        except subprocess.TimeoutExpired:
+            kill_group(process)
+            process.wait()
+            code = None
+            error = f"timed out after {spec.timeout_s + 120.0:.0f} s"
+        finally:
+            _RUNNING.discard(process)
     metrics_path = folder / "metrics.json"
     metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else None
     if error is None and (code != 0 or metrics is None):
@@ -459,8 +428,7 @@ def run_sweep(
             progress.show(force=True)
     except BaseException:
         for process in list(_RUNNING):
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(process.pid, signal.SIGKILL)
+            kill_group(process)
         raise
     finally:
         shutdown()

@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import time
 from pathlib import Path
 
 from amos_common.names import NodeNames
-from amos_experiment.node_launch import node_command, ros_value, start_node, stop_nodes
+from amos_experiment.node_launch import (
+    kill_group,
+    node_command,
+    ros_value,
+    start_node,
+    stop_nodes,
+)
 
 
 def test_parameter_values_as_written_on_a_ros_command_line() -> None:
@@ -72,3 +80,48 @@ def test_a_restarted_node_appends_to_its_log(tmp_path: Path) -> None:
         process = start_node([sys.executable, "-c", f"print('{text}')"], log, append=append)
         assert process.wait(timeout=30) == 0
     assert log.read_text().split() == ["first", "second"]
+
+
+#: A shell that starts a child in its session and reports the child's pid, then waits for it.
+_PARENT_AND_CHILD = (
+    "import subprocess, sys, time; child = subprocess.Popen([sys.executable, '-c', "
+    "'import time; time.sleep(60)']); print(child.pid, flush=True); child.wait()"
+)
+
+
+def _start_parent_and_child(log: Path) -> tuple[object, int]:
+    parent = start_node([sys.executable, "-c", _PARENT_AND_CHILD], log)
+    deadline = time.monotonic() + 30
+    while not log.read_text().strip():
+        assert time.monotonic() < deadline and parent.poll() is None
+        time.sleep(0.01)
+    return parent, int(log.read_text().split()[0])
+
+
+def _gone(pid: int) -> bool:
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_kill_group_reaches_every_process_of_the_session(tmp_path: Path) -> None:
+    parent, child = _start_parent_and_child(tmp_path / "group.log")
+    kill_group(parent)
+    assert parent.wait(timeout=30) == -signal.SIGKILL
+    assert _gone(child)
+    kill_group(parent)  # a session that is gone: nothing to do
+
+
+def test_stop_nodes_can_signal_the_leader_alone(tmp_path: Path) -> None:
+    parent, child = _start_parent_and_child(tmp_path / "leader.log")
+    try:
+        stop_nodes([parent], timeout_s=30.0, signum=signal.SIGTERM, whole_group=False)
+        assert parent.returncode == -signal.SIGTERM
+        os.kill(child, 0)  # the child did not get the signal: it still runs
+    finally:
+        os.kill(child, signal.SIGKILL)
