@@ -49,10 +49,13 @@ def test_faster_drive_raises_tc_frequency_and_amplitude(graph) -> None:
     # docs/model.md's escape table: 0.66 Hz / 0.16 rad at v = 0, 1.09 Hz / 0.255 rad at v = 1.
     # Over 24 periods the zero crossings give the frequency to one tick in 340 (0.3 %); v = 0.8
     # would give 1.04 Hz and 0.247 rad.
-    assert f_normal == pytest.approx(0.66, abs=0.02)
-    assert f_fast == pytest.approx(1.09, abs=0.02)
-    assert a_normal == pytest.approx(0.16, abs=0.002)
-    assert a_fast == pytest.approx(0.255, abs=0.002)
+    # The table's numbers are regression pins: the pure controller's own output, not derived
+    # independently (the node's commands are checked against that controller above).
+    pin = "regression pin from docs/model.md's table (measured on the pure controller)"
+    assert f_normal == pytest.approx(0.66, abs=0.02), pin
+    assert f_fast == pytest.approx(1.09, abs=0.02), pin
+    assert a_normal == pytest.approx(0.16, abs=0.002), pin
+    assert a_fast == pytest.approx(0.255, abs=0.002), pin
 
 
 def test_unknown_profile_is_refused_and_paper_takes_effect_at_run_time(graph) -> None:
@@ -73,7 +76,7 @@ def test_unknown_profile_is_refused_and_paper_takes_effect_at_run_time(graph) ->
     # At v = 1 the printed VRN drive I4 = I5 = -1 + v is 0: no TC swing at all in `paper`
     # (docs/model.md §4 item 2), against 0.255 rad in `escape` (docs/locomotion.md's table).
     paper_tc = _tc_signal(commands[300:])
-    assert escape_swing == pytest.approx(0.255, abs=0.005)
+    assert escape_swing == pytest.approx(0.255, abs=0.005), "regression pin (locomotion.md)"
     assert np.ptp(paper_tc) < 1e-6
 
 

@@ -41,6 +41,8 @@ def test_scripted_tripod_walks_the_robot_forward_in_lockstep(graph) -> None:
     graph.spin_until(lambda: len(odom) >= 14 * 8, timeout_s=120)
     x = [m.pose.pose.position.x for m in odom]
     y = [m.pose.pose.position.y for m in odom]
+    # A floor, not a figure: this plain tripod walks 1.29 m in 8 s in the simulator alone
+    # (measured, seed 0); standing, or slipping on the spot, stays far below 0.1 m.
     assert x[-1] - x[0] > 0.1, f"moved only {x[-1] - x[0]:.3f} m forward in 8 s"
     assert abs(y[-1] - y[0]) < 0.5 * (x[-1] - x[0])
     # Lockstep: the simulation never ran ahead of the commands that answer its ticks.

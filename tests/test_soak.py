@@ -166,6 +166,8 @@ def test_a_short_soak_learns_escapes_and_reports_every_node(tmp_path: Path) -> N
     assert set(realtime["nodes"]) == set(nodes)
     for figures in realtime["nodes"].values():
         assert figures["samples"] >= 2 and figures["cpu_percent"] > 0.0
+        # Sanity bounds, not a target: an rclpy process alone is about 63 MB (measured), so
+        # below 20 MB the reading is not a node's, and above 1 GB something is very wrong.
         assert 20.0 < figures["rss_mb_start"] < 1000.0
     assert realtime["answers"]["answered"] > 0 and realtime["answers"]["unanswered"] == 0
     assert realtime["ticks"]["ticks"] > 0

@@ -58,6 +58,10 @@ def test_ir7_rises_as_the_predator_approaches(attacks: Timeline) -> None:
     assert ir7[0] < 0.1
     assert np.corrcoef(distance, ir7)[0, 1] < -0.9
     expected = 1.0 - QUICK.stop_distance_m / REAR_IR_RANGE_M
+    # Measured 0.731 against 0.714 here (seed 0): the ray and the distance do not run between
+    # exactly the same points (the ray hits the speaker's curved side, the distance is
+    # horizontal), and the IR noise has sigma 0.01. 0.08 (2.8 cm of the 0.35 m range) leaves
+    # room for both and still fails a reading that ignores the predator.
     assert ir7[-1] == pytest.approx(expected, abs=0.08)
 
 
