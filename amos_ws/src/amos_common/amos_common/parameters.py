@@ -1,8 +1,9 @@
 """Parameters declared once, with a descriptor, and validated on every change.
 
 A node lists its parameters as :class:`ParamSpec` s (default, description, unit, range,
-read-only flag, choices); :class:`ValidatedParameters` declares them and refuses an invalid
-value with a reason, keeping the old one. docs/parameters.md and each package's
+read-only flag, choices); :class:`ValidatedParameters` declares them, refuses an invalid
+value with a reason, keeping the old one, and applies an accepted one; :func:`config_of` builds
+a configuration dataclass back from the values. docs/parameters.md and each package's
 config/<package>.yaml are generated from the same specs (``python -m amos_tools.paramdoc``).
 """
 
@@ -10,9 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -26,6 +27,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from amos_common.validation import finite
+
+T = TypeVar("T")
 
 _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,
@@ -143,40 +146,40 @@ class ParamSpec:
 class ValidatedParameters:
     """Declares a node's parameters from specs and refuses invalid values with a reason.
 
-    ``on_change(values)`` may refuse a combination by raising ValueError; it is called with
-    the full set of values the node would have after the change.
+    As in ros2/demos, a change is validated in the on-set callback and applied in the post-set
+    callback, which rclpy calls only once the change has been accepted:
+
+    - ``check(values)`` may refuse a combination by raising ValueError. It is called with the
+      full set of values the node would have after the change, and changes nothing.
+    - ``apply(values)`` is called with the full set of values after each accepted change.
+
+    At start-up the values (and ``check``) are checked as well: an invalid one raises
+    ValueError with the reason. ``apply`` is not called at start-up: the node builds its state
+    from :attr:`values` (or calls its apply once) when it is ready to.
     """
 
     def __init__(
         self,
         node: Node,
         specs: Sequence[ParamSpec],
-        on_change: Callable[[dict[str, Any]], None] | None = None,
+        check: Callable[[dict[str, Any]], None] | None = None,
+        apply: Callable[[dict[str, Any]], None] | None = None,
     ) -> None:
         self._node = node
         self._specs = {spec.name: spec for spec in specs}
-        self._on_change = on_change
-        self.values: dict[str, Any] = {}
-        for spec in specs:
-            try:
-                node.declare_parameter(spec.name, spec.default, spec.descriptor())
-            except ParameterException as error:
-                # A start-up value of the wrong type or outside the declared range.
-                raise ValueError(f"invalid start-up parameter: {error}") from None
-        for spec in specs:
-            value = _normalised(spec, node.get_parameter(spec.name).value)
-            reason = spec.check(value)
-            if reason is not None:
-                raise ValueError(f"invalid start-up parameter: {reason}")
-            self.values[spec.name] = value
-        if on_change is not None:
-            on_change(dict(self.values))
+        self._check = check
+        self._apply = apply
+        self.values: dict[str, Any] = _start_up_values(node, specs)
+        if check is not None:
+            check(dict(self.values))
         node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._commit)
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
 
     def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
+        """The on-set callback: refuses with a reason, or accepts; changes nothing."""
         proposed = dict(self.values)
         for parameter in parameters:
             spec = self._specs.get(parameter.name)
@@ -189,17 +192,46 @@ class ValidatedParameters:
             if reason is not None:
                 return self._refuse(reason)
             proposed[spec.name] = value
-        if self._on_change is not None:
+        if self._check is not None:
             try:
-                self._on_change(dict(proposed))
+                self._check(dict(proposed))
             except ValueError as error:
                 return self._refuse(str(error))
-        self.values = proposed
         return SetParametersResult(successful=True)
+
+    def _commit(self, parameters: list[Parameter]) -> None:
+        """The post-set callback: the accepted change becomes the values, then is applied."""
+        values = dict(self.values)
+        for parameter in parameters:
+            spec = self._specs.get(parameter.name)
+            if spec is not None:
+                values[spec.name] = _normalised(spec, parameter.value)
+        self.values = values
+        if self._apply is not None:
+            self._apply(dict(values))
 
     def _refuse(self, reason: str) -> SetParametersResult:
         self._node.get_logger().warning(f"parameter change refused: {reason}")
         return SetParametersResult(successful=False, reason=reason)
+
+
+def _start_up_values(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Declare ``specs`` on ``node`` and return their start-up values, each checked; raises
+    ValueError naming the first invalid one."""
+    for spec in specs:
+        try:
+            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        except ParameterException as error:
+            # A start-up value of the wrong type or outside the declared range.
+            raise ValueError(f"invalid start-up parameter: {error}") from None
+    values = {}
+    for spec in specs:
+        value = _normalised(spec, node.get_parameter(spec.name).value)
+        reason = spec.check(value)
+        if reason is not None:
+            raise ValueError(f"invalid start-up parameter: {reason}")
+        values[spec.name] = value
+    return values
 
 
 def _normalised(spec: ParamSpec, value: Any) -> Any:
@@ -256,3 +288,19 @@ def specs_of(
             )
         )
     return specs
+
+
+def config_of(config_type: type[T], values: Mapping[str, Any], prefix: str) -> T:
+    """The dataclass ``config_type`` built from the parameters ``<prefix>.<field>`` in
+    ``values`` (the inverse of :func:`specs_of`), validated by its ``validate()`` when it has
+    one (which raises ValueError with the reason)."""
+    config = config_type(
+        **{
+            field.name: values[f"{prefix}.{field.name}"]
+            for field in dataclasses.fields(config_type)
+        }
+    )
+    validate = getattr(config, "validate", None)
+    if validate is not None:
+        validate()
+    return config

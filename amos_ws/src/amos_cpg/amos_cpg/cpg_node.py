@@ -8,13 +8,13 @@ tick; without a /clock (no simulation) the stamp is the node's clock.
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 from typing import Any
 
 from amos_common.diagnostics import DiagnosticsPublisher, EventCounts, Report, counts_report
 from amos_common.lifecycle import run_node
+from amos_common.loggers import input_loggers
 from amos_common.names import DEFAULT_NAMESPACE, V_LIMIT, WARN_THROTTLE_S, NodeNames, Topics
-from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
+from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
 from amos_common.tick_clock import TickClock
@@ -76,7 +76,10 @@ class CpgNode(Node):
         self._obstacles = (0.0, 0.0)
         self._pending: dict[str, float] = {}
         self._reactive = False
-        self.params = ValidatedParameters(self, PARAMETERS, self._configure)
+        # One logger per input, so that one faulty input's throttled warning never hides another's.
+        self._input_loggers = input_loggers(self, ("v", *_OBSTACLE_SIDES))
+        self.params = ValidatedParameters(self, PARAMETERS, check=self._check, apply=self._apply)
+        self._apply(self.params.values)
         # Created before the input subscriptions: a waitset executor that finds a tick's /clock
         # and its v ready together takes the clock first.
         self._tick_clock = TickClock(self)
@@ -93,12 +96,15 @@ class CpgNode(Node):
             f"{self._reactive}; {Topics.V} -> {Topics.JOINT_COMMANDS}"
         )
 
-    def _configure(self, values: dict[str, Any]) -> None:
-        gait = GaitParams(**{f.name: values[f"gait.{f.name}"] for f in fields(GaitParams)})
-        gait.validate()
-        overrides = {name: values[name] for name in INPUT_NAMES if not math.isnan(values[name])}
-        self._controller.gait = gait
-        self._controller.overrides = overrides
+    def _check(self, values: dict[str, Any]) -> None:
+        """Refuse (ValueError) gait parameters the motor neurons cannot use."""
+        config_of(GaitParams, values, "gait")
+
+    def _apply(self, values: dict[str, Any]) -> None:
+        self._controller.gait = config_of(GaitParams, values, "gait")
+        self._controller.overrides = {
+            name: values[name] for name in INPUT_NAMES if not math.isnan(values[name])
+        }
         self._controller.profile = values["profile"]
         self._controller.pattern = values["pattern"]
         if values["reactive"] != self._reactive:
@@ -110,7 +116,7 @@ class CpgNode(Node):
             self._v = checked_value(message.data, -V_LIMIT, V_LIMIT)
         except ValueError as error:
             self._events.add("v_refused")
-            self.get_logger().warning(
+            self._input_loggers["v"].warning(
                 f"v refused ({error}); holding {self._v:g}", throttle_duration_sec=WARN_THROTTLE_S
             )
         if not self._reactive:
@@ -138,7 +144,7 @@ class CpgNode(Node):
             )
         except ValueError as error:
             self._events.add(f"{side}_refused")
-            self.get_logger().warning(
+            self._input_loggers[side].warning(
                 f"{side} refused ({error}); holding {self._obstacles[index]:g}",
                 throttle_duration_sec=WARN_THROTTLE_S,
             )

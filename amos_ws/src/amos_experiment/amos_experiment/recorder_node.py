@@ -160,6 +160,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
 
 
 class RecorderNode(Node):
+    """Subscribes to every topic of the graph (RECORDED_TOPICS): writes each message to the bag
+    and keeps one row per tick (/clock) of the table (amos_experiment.recording.TickTable),
+    written with the bag at close."""
+
     def __init__(self, **node_options: Any) -> None:
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NodeNames.RECORDER, **node_options)

@@ -18,6 +18,7 @@ from amos_common.diagnostics import (
     counts_report,
 )
 from amos_common.lifecycle import run_node
+from amos_common.loggers import input_loggers
 from amos_common.names import DEFAULT_NAMESPACE, WARN_THROTTLE_S, NodeNames, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
@@ -122,7 +123,8 @@ class IcoNode(Node):
         super().__init__(NodeNames.ICO, **node_options)
         self._learner = IcoLearner()
         self._filter_settings: tuple[str, float, float] | None = None
-        self.params = ValidatedParameters(self, PARAMETERS, self._configure)
+        self.params = ValidatedParameters(self, PARAMETERS, check=self._check, apply=self._apply)
+        self._apply(self.params.values)
         self._store = (
             WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None
         )
@@ -137,8 +139,8 @@ class IcoNode(Node):
         self._held = {"cs": 0.0, "us": 0.0}
         # Inputs refused since the last tick: that tick holds a guess and is not learned from.
         self._refused: set[str] = set()
-        # One logger per input, so that one input's throttled warning never hides the other's.
-        self._input_loggers = {name: self.get_logger().get_child(name) for name in self._held}
+        # One logger per input, so that one faulty input's throttled warning never hides another's.
+        self._input_loggers = input_loggers(self, self._held)
         self._joiner = TickJoiner(("cs", "us"))
         # Before the input subscriptions (a waitset executor then takes a tick's clock first).
         self._tick_clock = TickClock(self)
@@ -150,16 +152,23 @@ class IcoNode(Node):
         self._diagnostics = DiagnosticsPublisher(self, self._report)
         self._rho1_pub.publish(Float32(data=self._learner.rho1))
 
-    def _configure(self, values: dict[str, Any]) -> None:
-        # What may refuse comes before anything changes: the resonator's f and Q (checked even
-        # while input_filter is none, so that a later switch cannot fail), rho1_initial above
-        # the ceiling, and a ceiling below the learned rho1 (it would unlearn).
+    def _check(self, values: dict[str, Any]) -> None:
+        """Refuse (ValueError) the resonator's f and Q when they make no filter (checked even
+        while input_filter is none, so that a later switch cannot fail), rho1_initial above the
+        ceiling, and a ceiling below the learned rho1 (it would unlearn)."""
         Resonator(values["filter_hz"], values["filter_q"])
         if values["rho1_initial"] > values["rho1_max"]:
             raise ValueError(
                 f"rho1_initial ({values['rho1_initial']}) must not exceed rho1_max "
                 f"({values['rho1_max']})"
             )
+        if values["rho1_max"] < self._learner.rho1:
+            raise ValueError(
+                f"rho1_max = {values['rho1_max']} is below the learned rho1 = "
+                f"{self._learner.rho1}; reset rho1 first (~/reset) to lower the ceiling"
+            )
+
+    def _apply(self, values: dict[str, Any]) -> None:
         self._learner.rho1_max = values["rho1_max"]
         wanted = (values["input_filter"], values["filter_hz"], values["filter_q"])
         if wanted != self._filter_settings:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import fields, replace
 from typing import Any
 
 from amos_common.diagnostics import DiagnosticsPublisher, EventCounts, Report, counts_report
 from amos_common.lifecycle import run_node
+from amos_common.loggers import input_loggers
 from amos_common.names import DEFAULT_NAMESPACE, WARN_THROTTLE_S, NodeNames, Topics
-from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
+from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import SENSOR_INDEX, SENSOR_LABELS
 from amos_common.ticks import TickJoiner
@@ -16,7 +16,7 @@ from amos_common.validation import checked_value
 from rclpy.node import Node
 from std_msgs.msg import Float32, Float32MultiArray
 
-from amos_preprocess.hysteresis import DEFAULT_WEIGHTS, HysteresisNetwork, HysteresisWeights
+from amos_preprocess.hysteresis import HysteresisNetwork, HysteresisWeights
 from amos_preprocess.obstacle import OBSTACLE_SENSORS, ObstacleNetwork, ObstacleWeights
 
 #: Raw readings may exceed their range by this fraction of the span (noise) and are clipped;
@@ -53,14 +53,13 @@ class PreprocessNode(Node):
         self._ranges: dict[str, tuple[float, float]] = {}
         self._weights: HysteresisWeights | None = None
         self._held = {sensor: 0.0 for sensor in SENSORS}
-        # One logger per sensor, so that one faulty sensor's throttled warning never hides
-        # the other's.
-        self._sensor_loggers = {sensor: self.get_logger().get_child(sensor) for sensor in SENSORS}
+        # One logger per input, so that one faulty input's throttled warning never hides another's.
+        self._input_loggers = input_loggers(self, (*SENSORS, "raw"))
         self._joiner = TickJoiner(SENSORS)
         self._obstacles: ObstacleNetwork | None = None
         self._held_ir = [0.0] * len(OBSTACLE_SENSORS)
-        self._raw_logger = self.get_logger().get_child("raw")
-        self.params = ValidatedParameters(self, PARAMETERS, self._configure)
+        self.params = ValidatedParameters(self, PARAMETERS, check=self._check, apply=self._apply)
+        self._apply(self.params.values)
         self._cs_pub = self.create_publisher(Float32, Topics.CS, TICK_QOS)
         self._us_pub = self.create_publisher(Float32, Topics.US, TICK_QOS)
         self._obstacle_pubs = (
@@ -79,25 +78,13 @@ class PreprocessNode(Node):
     def _report(self) -> Report:
         return counts_report(self._events.take_window(), self._events.total, Report())
 
-    def _configure(self, values: dict[str, Any]) -> None:
+    def _check(self, values: dict[str, Any]) -> None:
+        """Refuse (ValueError) weights or ranges that make no network."""
+        _settings(values)
+
+    def _apply(self, values: dict[str, Any]) -> None:
         """Build both networks from the parameters; a change restarts them from rest."""
-        weights = replace(
-            DEFAULT_WEIGHTS,
-            **{f.name: values[f"weights.{f.name}"] for f in fields(HysteresisWeights)},
-        )
-        weights.validate()
-        ranges = {}
-        for sensor in SENSORS:
-            low, high = values[f"{sensor}.raw_min"], values[f"{sensor}.raw_max"]
-            if high <= low:
-                raise ValueError(
-                    f"{sensor}.raw_max ({high}) must be above {sensor}.raw_min ({low})"
-                )
-            ranges[sensor] = (low, high)
-        obstacle = ObstacleWeights(
-            **{f.name: values[f"obstacle.{f.name}"] for f in fields(ObstacleWeights)}
-        )
-        obstacle.validate()
+        weights, ranges, obstacle = _settings(values)
         if self._obstacles is None or obstacle != self._obstacles.weights:
             self._obstacles = ObstacleNetwork(obstacle)
         if ranges == self._ranges and weights == self._weights:
@@ -115,7 +102,7 @@ class PreprocessNode(Node):
             self._held[sensor] = raw
         except ValueError as error:
             self._events.add(f"{sensor}_refused")
-            self._sensor_loggers[sensor].warning(
+            self._input_loggers[sensor].warning(
                 f"{sensor} reading refused ({error}); holding {self._held[sensor]:g}",
                 throttle_duration_sec=WARN_THROTTLE_S,
             )
@@ -137,12 +124,27 @@ class PreprocessNode(Node):
             ]
             self._held_ir = readings
         except ValueError as error:
-            self._raw_logger.warning(
+            self._input_loggers["raw"].warning(
                 f"sensors/raw refused for IR1..IR6 ({error}); holding the previous readings",
                 throttle_duration_sec=WARN_THROTTLE_S,
             )
         for publisher, value in zip(self._obstacle_pubs, self._obstacles.step(self._held_ir)):
             publisher.publish(Float32(data=float(value)))
+
+
+def _settings(
+    values: dict[str, Any],
+) -> tuple[HysteresisWeights, dict[str, tuple[float, float]], ObstacleWeights]:
+    """The hysteresis weights, each sensor's raw range and the obstacle weights the parameters
+    give; raises ValueError with the reason when they make no network."""
+    weights = config_of(HysteresisWeights, values, "weights")
+    ranges = {}
+    for sensor in SENSORS:
+        low, high = values[f"{sensor}.raw_min"], values[f"{sensor}.raw_max"]
+        if high <= low:
+            raise ValueError(f"{sensor}.raw_max ({high}) must be above {sensor}.raw_min ({low})")
+        ranges[sensor] = (low, high)
+    return weights, ranges, config_of(ObstacleWeights, values, "obstacle")
 
 
 def main(args: list[str] | None = None) -> int:

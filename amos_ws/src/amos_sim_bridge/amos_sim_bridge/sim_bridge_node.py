@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import fields, replace
 from typing import Any
 
 import numpy as np
@@ -27,6 +26,7 @@ from amos_common.diagnostics import (
 )
 from amos_common.joint_command import CommandRefusedError, checked_command
 from amos_common.lifecycle import run_node
+from amos_common.loggers import input_loggers
 from amos_common.names import (
     DEFAULT_NAMESPACE,
     SCENARIO_FIELDS,
@@ -38,7 +38,7 @@ from amos_common.names import (
     Topics,
     encode_scenario,
 )
-from amos_common.parameters import ParamSpec, ValidatedParameters, specs_of
+from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES, SENSOR_LABELS
 from builtin_interfaces.msg import Time
@@ -129,10 +129,16 @@ PARAMETERS: tuple[ParamSpec, ...] = (
 
 
 class SimBridgeNode(Node):
+    """The simulated AMOS (PyBullet) and its predator scenario as the controller's topics: owns
+    the tick, publishes the sensors, joint states, odometry, /clock and sim/scenario, and applies
+    joint_commands (in lockstep only the one that answers the current tick)."""
+
     def __init__(self, **node_options: Any) -> None:
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NodeNames.SIM_BRIDGE, **node_options)
         self.params = ValidatedParameters(self, PARAMETERS)
+        # One logger per input, so that one faulty input's throttled warning never hides another's.
+        self._input_loggers = input_loggers(self, ("joint_commands",))
         scenario = self._scenario_config()
         config = SimConfig(rate_hz=self.params["rate_hz"], physics_hz=self.params["physics_hz"])
         self.sim = AmosSimulation(
@@ -191,10 +197,7 @@ class SimBridgeNode(Node):
     def _scenario_config(self) -> ScenarioConfig | None:
         if not self.params["scenario.enabled"]:
             return None
-        values = {f.name: self.params[f"scenario.{f.name}"] for f in fields(ScenarioConfig)}
-        config = replace(ScenarioConfig(), **values)
-        config.validate()
-        return config
+        return config_of(ScenarioConfig, self.params.values, "scenario")
 
     # --- commands -------------------------------------------------------------------------
     def _on_command(self, message: JointState) -> None:
@@ -233,7 +236,7 @@ class SimBridgeNode(Node):
             why = "it answers an earlier tick"
         else:
             why = "it is not stamped with the current tick"
-        self.get_logger().warning(
+        self._input_loggers["joint_commands"].warning(
             f"lockstep: joint command stamped {stamp:.3f} s dropped at t = {self.sim.time:.3f} s:"
             f" {why}",
             throttle_duration_sec=WARN_THROTTLE_S,
@@ -248,7 +251,7 @@ class SimBridgeNode(Node):
 
     def _refuse(self, reason: str) -> None:
         self._events.add("commands_refused")
-        self.get_logger().warning(
+        self._input_loggers["joint_commands"].warning(
             f"joint command refused ({reason}); holding the previous one",
             throttle_duration_sec=WARN_THROTTLE_S,
         )
