@@ -203,3 +203,35 @@ def test_unwritable_weight_file_is_reported_kept_in_memory_and_stored_once_writa
     blocker.mkdir()
     send_tick(graph, probe, {Topics.CS: 0, Topics.US: 0}, v)
     assert json.loads(weight_file.read_text())["rho1"] == pytest.approx(0.70)
+
+
+def test_a_simulated_clock_that_goes_back_is_not_learned_across(graph) -> None:
+    """A new simulation restarts /clock at 0 while the learner runs: the US step between the
+    old simulation's last tick and the new one's first happened in no one tick, so it teaches
+    nothing (the `0.0 <= gap` guard of ico_node._fresh_tick); the ticks after it learn again."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    node = graph.add(IcoNode, input_timeout_s=1.0)
+    probe = graph.probe()
+    out = ico_outputs(graph, probe)
+    v, rho1 = out[Topics.V], out[Topics.RHO1]
+    clock = probe.publisher(Topics.CLOCK, Clock)
+    probe.wait_for_subscribers(Topics.CLOCK)
+
+    def send_at(ns: int, cs: float, us: float) -> None:
+        clock.publish(Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+        graph.spin_until(lambda: node._tick_clock.seconds == ns * 1e-9)
+        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
+
+    one_tick_ns = 1_000_000_000 // 14
+    for k in range(3):
+        send_at(50_000_000_000 + k * one_tick_ns, 1.0, 0.0)  # the old simulation, at 50 s
+    send_at(one_tick_ns, 1.0, 1.0)  # the new one: the clock went back by 50 s, the US is on
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert rho1[-1].data == 0.0
+    assert node._events.total["silences"] == 1  # reported on /diagnostics as a silence
+    send_at(2 * one_tick_ns, 1.0, 0.0)
+    send_at(3 * one_tick_ns, 1.0, 1.0)
+    graph.spin_until(lambda: len(rho1) == len(v) + 1)
+    assert rho1[-1].data == pytest.approx(0.35)
