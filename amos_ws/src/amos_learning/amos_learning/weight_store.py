@@ -26,6 +26,8 @@ FORMAT_VERSION = 1
 #: A valid file is a few dozen bytes; anything much larger is not ours.
 MAX_FILE_BYTES = 64 * 1024
 CORRUPT_SUFFIX = ".corrupt"
+#: What a temporary file of a save ends with (it is renamed into place once written).
+TEMPORARY_SUFFIX = ".tmp"
 
 
 @dataclass(frozen=True)
@@ -85,8 +87,10 @@ class WeightStore:
 
         A file that cannot be read, is not valid JSON, lacks the format tag or version, or lacks a
         finite rho1 (this includes a directory in its place) is moved aside and reported, with
-        rho1 None.
+        rho1 None. Temporary files a killed save left beside it (written, never renamed into
+        place) are removed: the file itself still holds the last value saved whole.
         """
+        self._remove_stale_temporaries()
         if not os.path.lexists(self.path):
             return LoadResult(None, None, None)
         try:
@@ -108,7 +112,7 @@ class WeightStore:
         directory = self.path.parent
         directory.mkdir(parents=True, exist_ok=True)
         descriptor, temporary = tempfile.mkstemp(
-            dir=directory, prefix=f".{self.path.name}.", suffix=".tmp"
+            dir=directory, prefix=self._temporary_prefix(), suffix=TEMPORARY_SUFFIX
         )
         try:
             with os.fdopen(descriptor, "wb") as stream:
@@ -121,6 +125,17 @@ class WeightStore:
                 os.unlink(temporary)
             raise
         _fsync_directory(directory)
+
+    def _temporary_prefix(self) -> str:
+        return f".{self.path.name}."
+
+    def _remove_stale_temporaries(self) -> None:
+        directory = self.path.parent
+        if not directory.is_dir():
+            return
+        for stale in directory.glob(f"{self._temporary_prefix()}*{TEMPORARY_SUFFIX}"):
+            with contextlib.suppress(OSError):
+                stale.unlink()
 
     def _read_text(self) -> str:
         if self.path.is_dir():

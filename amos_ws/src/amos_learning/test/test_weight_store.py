@@ -287,3 +287,21 @@ def test_save_over_a_directory_raises_oserror_and_leaves_no_temporary_file(
     with pytest.raises(OSError):
         store.save(0.35)
     assert files_in(store.path.parent) == {"rho1.json"}
+
+
+def test_a_save_killed_before_its_rename_leaves_the_last_value_and_is_cleaned_up(
+    store: WeightStore,
+) -> None:
+    """SIGKILL between the write of the temporary file and its rename: the file still holds the
+    last value saved whole, the half-done one is not taken for it, and the next load removes
+    the temporary (nothing else in the folder)."""
+    store.save(0.35)
+    stale = store.path.with_name(f".{store.path.name}.k1ll3d{weight_store.TEMPORARY_SUFFIX}")
+    stale.write_text('{"format": "amos-ros rho1", "version": 1, "rho1": 0.7')  # cut short
+    neighbour = store.path.with_name("notes.tmp")
+    neighbour.write_text("someone else's")
+    assert store.load() == LoadResult(0.35, None, None)
+    assert not stale.exists()
+    assert neighbour.read_text() == "someone else's"
+    store.save(0.7)
+    assert store.load() == LoadResult(0.7, None, None)
