@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from amos_common.lifecycle import make_executor, tear_down
-from amos_common.names import TICK_RATE_HZ, Topics
+from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
 from amos_experiment.node_launch import node_command, program, start_node, stop_nodes
@@ -40,7 +40,7 @@ from amos_bench import common
 from amos_bench.common import MemoryLog, private_namespace
 from amos_bench.usage import UsageLog
 
-BRIDGE = "hardware_bridge_node"
+BRIDGE = NodeNames.HARDWARE_BRIDGE
 EMULATOR = "bus_emulator"
 BAUD_RATE = 1_000_000
 #: Seconds after the bridge's first report before the window opens (set-up reads, imports).

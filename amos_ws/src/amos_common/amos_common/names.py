@@ -63,6 +63,8 @@ class NodeNames:
     ICO = "ico_node"
     CPG = "cpg_node"
     SIM_BRIDGE = "sim_bridge_node"
+    #: The real robot's bridge (amos_hardware), in the simulator's place.
+    HARDWARE_BRIDGE = "hardware_bridge_node"
     RECORDER = "recorder_node"
 
 

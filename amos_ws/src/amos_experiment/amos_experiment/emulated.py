@@ -43,7 +43,7 @@ from std_srvs.srv import Trigger
 
 from amos_experiment import node_launch
 
-BRIDGE = "hardware_bridge_node"
+BRIDGE = NodeNames.HARDWARE_BRIDGE
 EMULATOR = "bus_emulator"
 CONTROLLER = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG)
 #: Wall-clock allowance per attack (a caught attack takes about 18 s of simulated time).

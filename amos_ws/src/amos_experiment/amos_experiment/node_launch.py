@@ -27,7 +27,7 @@ PACKAGES = {
     NodeNames.CPG: "amos_cpg",
     NodeNames.SIM_BRIDGE: "amos_sim_bridge",
     COMPOSED_CONTROLLER: "amos_bringup",
-    "hardware_bridge_node": "amos_hardware",
+    NodeNames.HARDWARE_BRIDGE: "amos_hardware",
     "bus_emulator": "amos_hardware",
 }
 #: Seconds a node has to stop after SIGINT before it is killed: beyond the bound a node sets

@@ -23,11 +23,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import yaml
+from amos_common.names import NodeNames
 from amos_common.robot import JOINT_NAMES
 
 from amos_hardware.calibration import JOINT_COUNT, Calibration
 from amos_hardware.control_table import BAUD_RATE_CODES, DEFAULT_BAUD_RATE, RAD_PER_COUNT
-from amos_hardware.hardware_bridge_node import NODE_NAME
 from amos_hardware.servo_bus import PortLostError, ServoBus
 
 #: A joint moved by less than this (counts, ~2.6 degrees) tells no direction.
@@ -86,9 +86,8 @@ def params_text(calibration: Calibration, port: str, baud_rate: int) -> str:
         "# Calibration of hardware_bridge_node, written by amos_hardware's calibrate.\n"
         "# Joint order: " + " ".join(JOINT_NAMES) + "\n"
     )
-    return header + yaml.safe_dump(
-        {f"/**/{NODE_NAME}": {"ros__parameters": parameters}}, default_flow_style=None
-    )
+    document = {f"/**/{NodeNames.HARDWARE_BRIDGE}": {"ros__parameters": parameters}}
+    return header + yaml.safe_dump(document, default_flow_style=None)
 
 
 def main(argv: list[str] | None = None, ask: Callable[[str], str] = input) -> int:

@@ -23,7 +23,7 @@ from amos_common.diagnostics import ERROR, WARN, DiagnosticsPublisher, Report
 from amos_common.joint_command import CommandRefusedError, checked_command
 from amos_common.lifecycle import run_node
 from amos_common.loggers import input_loggers
-from amos_common.names import DEFAULT_NAMESPACE, TICK_RATE_HZ, WARN_THROTTLE_S, Topics
+from amos_common.names import DEFAULT_NAMESPACE, TICK_RATE_HZ, WARN_THROTTLE_S, NodeNames, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES, SENSOR_INDEX, SENSOR_LABELS
@@ -38,7 +38,6 @@ from amos_hardware.health import BusHealth
 from amos_hardware.safety import Mode, TorqueSupervisor
 from amos_hardware.servo_bus import PortLostError, ServoBus, ServoRead, ServoRefusedError
 
-NODE_NAME = "hardware_bridge_node"
 #: The standing posture: every joint at zero (docs/interfaces.md, Joints).
 STANDING = np.zeros(JOINT_COUNT)
 #: Back-off between attempts to open a lost port (s): doubling from the first to the last.
@@ -163,7 +162,7 @@ class HardwareBridgeNode(Node):
 
     def __init__(self, **node_options: Any) -> None:
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
-        super().__init__(NODE_NAME, **node_options)
+        super().__init__(NodeNames.HARDWARE_BRIDGE, **node_options)
         self.params = ValidatedParameters(
             self, PARAMETERS, check=_check_combination, apply=self._apply_parameters
         )
