@@ -17,17 +17,14 @@ def sim_only(ticks: int, v: float = 0.5) -> dict[str, Any]:
     """The physics floor: the simulation with its predator scenario, stepped by scripted
     commands from the locomotion network, no ROS."""
     from amos_cpg.motor import LocomotionController
+    from amos_experiment.closed_loop import ClosedLoop
     from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 
-    with AmosSimulation(SimConfig(), ScenarioConfig(), seed=0) as sim:
-        controller = LocomotionController()
-        for _ in range(10):  # warm-up: first contacts, caches
-            sim.apply_command(controller.step(v))
-            sim.step()
+    sim = AmosSimulation(SimConfig(), ScenarioConfig(), seed=0)
+    with ClosedLoop(sim, LocomotionController()) as loop:
+        loop.run(v, 10)  # warm-up: first contacts, caches
         start_sim, start = sim.time, time.perf_counter()
-        for _ in range(ticks):
-            sim.apply_command(controller.step(v))
-            sim.step()
+        loop.run(v, ticks)
         wall = time.perf_counter() - start
         simulated = sim.time - start_sim
     return {

@@ -32,6 +32,7 @@ from amos_cpg.patterns import DEFAULT_PATTERN, PATTERNS
 from amos_preprocess.obstacle import OBSTACLE_SENSORS, ObstacleNetwork
 from amos_sim_bridge.simulation import AmosSimulation
 
+from amos_experiment.closed_loop import ClosedLoop
 from amos_experiment.metrics import TOUCH_DISTANCE_M, path_length
 
 DEFAULT_MINUTES = 10.0
@@ -68,7 +69,7 @@ def arena_run(
     sim = AmosSimulation(scenario=None, seed=seed, world="arena")
     controller = LocomotionController(pattern=pattern)
     network = ObstacleNetwork()
-    try:
+    with ClosedLoop(sim, controller) as loop:
         ticks = round(minutes * 60.0 * sim.config.rate_hz)
         xs, ys = [], []
         nearest = math.inf
@@ -78,8 +79,7 @@ def arena_run(
         for _ in range(ticks):
             obstacles = network.step(sim.sensors().values[_IR_INDEX])
             avoiding += max(obstacles) > 0.0
-            sim.apply_command(controller.step(v, obstacles if reactive else None))
-            sim.step()
+            loop.tick(v, obstacles if reactive else None)
             distance = sim.obstacle_distance()
             nearest = min(nearest, distance)
             if distance <= TOUCH_DISTANCE_M:
@@ -103,8 +103,6 @@ def arena_run(
             avoiding_share=avoiding / ticks,
             path=list(zip(xs[::every], ys[::every])),
         )
-    finally:
-        sim.close()
 
 
 def table_markdown(runs: Sequence[ArenaRun]) -> str:

@@ -30,6 +30,8 @@ from amos_cpg.motor import GaitParams, LocomotionController
 from amos_sim_bridge.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
 
+from amos_experiment.closed_loop import ClosedLoop, window_ticks
+
 #: The learner outputs the check walks at.
 DEFAULT_VS: tuple[float, ...] = (0.0, 0.35, 0.7, 1.0)
 DEFAULT_SETTLE_S = 4.0
@@ -82,55 +84,52 @@ def measure_gait(
 
     ``gait`` defaults to ``GaitParams()``.
     """
-    if duration_s <= 0 or settle_s < 0:
-        raise ValueError(f"need duration_s > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
+    config = config or SimConfig()
+    settle_ticks, ticks = window_ticks(config.rate_hz, settle_s, duration_s)
     controller = LocomotionController(profile=profile, gait=gait or GaitParams())
-    sim = AmosSimulation(config or SimConfig(), scenario=None, seed=seed)
-    try:
-        settle_ticks = round(settle_s * sim.config.rate_hz)
-        ticks = round(duration_s * sim.config.rate_hz)
-        for _ in range(settle_ticks):
-            sim.apply_command(controller.step(v))
-            sim.step()
-        start, orientation = sim.body_pose()
-        yaw0 = yaw_of(orientation)
-        heading = np.array([math.cos(yaw0), math.sin(yaw0)])
-        left = np.array([-heading[1], heading[0]])
-        heights, slips = [], []
-        fell = False
-        wall = time.perf_counter()
-        for _ in range(ticks):
-            sim.apply_command(controller.step(v))
-            sim.step()
-            position, orientation = sim.body_pose()
-            heights.append(position[2])
-            fell |= has_fallen(sim)
-            slips.extend(foot_slips(sim))
-        ms_per_tick = (time.perf_counter() - wall) * 1000.0 / ticks
-        end, orientation = sim.body_pose()
-        offset = (end - start)[:2]
-        forward = float(offset @ heading)
-        sideways = float(offset @ left)
-        yaw_change = math.degrees(wrap_angle(yaw_of(orientation) - yaw0))
-        speed = forward / duration_s
-        per_metre = abs(forward) if abs(forward) > 1e-6 else math.nan
-        slip = float(np.mean(slips)) if slips else 0.0
-        return GaitMeasurement(
-            v=v,
-            speed_m_s=speed,
-            distance_m=forward,
-            drift_m_per_m=sideways / per_metre,
-            yaw_deg_per_m=yaw_change / per_metre,
-            slip_m_s=slip,
-            slip_ratio=slip / speed if speed > 1e-6 else math.inf,
-            mean_height_m=float(np.mean(heights)),
-            min_height_m=float(np.min(heights)),
-            height_std_m=float(np.std(heights)),
-            fell=fell,
-            ms_per_tick=ms_per_tick,
-        )
-    finally:
-        sim.close()
+    with ClosedLoop(AmosSimulation(config, scenario=None, seed=seed), controller) as loop:
+        loop.run(v, settle_ticks)
+        return _measure_window(loop, v, ticks, duration_s)
+
+
+def _measure_window(loop: ClosedLoop, v: float, ticks: int, duration_s: float) -> GaitMeasurement:
+    """Walk ``ticks`` more ticks at ``v`` and measure them (module docstring)."""
+    sim = loop.sim
+    start, orientation = sim.body_pose()
+    yaw0 = yaw_of(orientation)
+    heading = np.array([math.cos(yaw0), math.sin(yaw0)])
+    left = np.array([-heading[1], heading[0]])
+    heights, slips = [], []
+    fell = False
+    wall = time.perf_counter()
+    for _ in loop.walk(v, ticks):
+        position, orientation = sim.body_pose()
+        heights.append(position[2])
+        fell |= has_fallen(sim)
+        slips.extend(foot_slips(sim))
+    ms_per_tick = (time.perf_counter() - wall) * 1000.0 / ticks
+    end, orientation = sim.body_pose()
+    offset = (end - start)[:2]
+    forward = float(offset @ heading)
+    sideways = float(offset @ left)
+    yaw_change = math.degrees(wrap_angle(yaw_of(orientation) - yaw0))
+    speed = forward / duration_s
+    per_metre = abs(forward) if abs(forward) > 1e-6 else math.nan
+    slip = float(np.mean(slips)) if slips else 0.0
+    return GaitMeasurement(
+        v=v,
+        speed_m_s=speed,
+        distance_m=forward,
+        drift_m_per_m=sideways / per_metre,
+        yaw_deg_per_m=yaw_change / per_metre,
+        slip_m_s=slip,
+        slip_ratio=slip / speed if speed > 1e-6 else math.inf,
+        mean_height_m=float(np.mean(heights)),
+        min_height_m=float(np.min(heights)),
+        height_std_m=float(np.std(heights)),
+        fell=fell,
+        ms_per_tick=ms_per_tick,
+    )
 
 
 def has_fallen(sim: AmosSimulation) -> bool:

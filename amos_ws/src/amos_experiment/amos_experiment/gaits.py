@@ -23,6 +23,15 @@ Definitions (all over the measuring window, after ``settle_s`` of walking):
 - leg contacts: ticks on which links of two different legs touched (self-collision is on);
 - fell: ``gait_check.has_fallen`` on any tick.
 
+Why not ``gait_check.measure_gait``: that measure is for the straight ``escape`` walk, the net
+displacement of the front body part along its heading at the start of the window (speed, drift
+and yaw per metre walked, the figures docs/simulation.md, science's speed prediction and the
+walking tests state) and it times the window (ms/tick); here every pattern is measured, turning
+and sideways ones too, whose net displacement along the start heading says nothing, so the
+centre of mass is integrated in each tick's heading (body frame), and leg contacts and the path
+are recorded on every tick, which would enter the gait check's timing. Both walk through
+``closed_loop.ClosedLoop`` and share ``window_ticks``, ``foot_slips`` and ``has_fallen``.
+
 The seed drives only the sensor noise, which these open-loop patterns do not read; so that the
 seeds differ, seed k also starts the robot heading k·137.5° (seed 0: +x).
 
@@ -47,6 +56,7 @@ from amos_cpg.patterns import PATTERNS
 from amos_sim_bridge.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
 
+from amos_experiment.closed_loop import ClosedLoop, window_ticks
 from amos_experiment.gait_check import foot_slips, has_fallen, wrap_angle
 
 DEFAULT_VS: tuple[float, ...] = (0.0, 1.0)
@@ -94,52 +104,59 @@ def measure_pattern(
 ) -> PatternRun:
     """Walk ``pattern`` at learner output ``v`` for ``settle_s + duration_s``; measure the
     window (module docstring)."""
-    if duration_s <= 0 or settle_s < 0:
-        raise ValueError(f"need duration_s > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
+    config = SimConfig(start_yaw_rad=start_heading(seed))
+    settle_ticks, ticks = window_ticks(config.rate_hz, settle_s, duration_s)
     controller = LocomotionController(pattern=pattern)
-    sim = AmosSimulation(SimConfig(start_yaw_rad=start_heading(seed)), scenario=None, seed=seed)
-    try:
-        path = [tuple(sim.centre_of_mass()[:2])]
-        for _ in range(round(settle_s * sim.config.rate_hz)):
-            sim.apply_command(controller.step(v))
-            sim.step()
-            path.append(tuple(sim.centre_of_mass()[:2]))
-        ticks = round(duration_s * sim.config.rate_hz)
-        forward = sideways = turned = 0.0
-        slips: list[float] = []
-        contacts = 0
-        fell = False
-        previous = np.array(path[-1])
-        heading = yaw_of(sim.body_pose()[1])
-        for _ in range(ticks):
-            sim.apply_command(controller.step(v))
-            sim.step()
-            here = sim.centre_of_mass()[:2]
-            path.append(tuple(here))
-            dx, dy = here - previous
-            forward += math.cos(heading) * dx + math.sin(heading) * dy
-            sideways += -math.sin(heading) * dx + math.cos(heading) * dy
-            new_heading = yaw_of(sim.body_pose()[1])
-            turned += wrap_angle(new_heading - heading)
-            previous, heading = here, new_heading
-            slips.extend(foot_slips(sim))
-            contacts += bool(sim.leg_contacts())
-            fell |= has_fallen(sim)
-        return PatternRun(
-            pattern=pattern,
-            v=v,
-            seed=seed,
-            vx_m_s=forward / duration_s,
-            vy_m_s=sideways / duration_s,
-            yaw_rate_deg_s=math.degrees(turned) / duration_s,
-            slip_m_s=float(np.mean(slips)) if slips else 0.0,
-            leg_contact_ticks=contacts,
-            fell=fell,
-            final_heading_rad=heading,
-            path=[(float(x), float(y)) for x, y in path],
-        )
-    finally:
-        sim.close()
+    with ClosedLoop(AmosSimulation(config, scenario=None, seed=seed), controller) as loop:
+        path = [tuple(loop.sim.centre_of_mass()[:2])]
+        for _ in loop.walk(v, settle_ticks):
+            path.append(tuple(loop.sim.centre_of_mass()[:2]))
+        return _measure_window(loop, pattern, v, seed, ticks, duration_s, path)
+
+
+def _measure_window(
+    loop: ClosedLoop,
+    pattern: str,
+    v: float,
+    seed: int,
+    ticks: int,
+    duration_s: float,
+    path: list[tuple[float, float]],
+) -> PatternRun:
+    """Walk ``ticks`` more ticks at ``v`` and measure them (module docstring); ``path`` is the
+    centre of mass so far, continued here."""
+    sim = loop.sim
+    forward = sideways = turned = 0.0
+    slips: list[float] = []
+    contacts = 0
+    fell = False
+    previous = np.array(path[-1])
+    heading = yaw_of(sim.body_pose()[1])
+    for _ in loop.walk(v, ticks):
+        here = sim.centre_of_mass()[:2]
+        path.append(tuple(here))
+        dx, dy = here - previous
+        forward += math.cos(heading) * dx + math.sin(heading) * dy
+        sideways += -math.sin(heading) * dx + math.cos(heading) * dy
+        new_heading = yaw_of(sim.body_pose()[1])
+        turned += wrap_angle(new_heading - heading)
+        previous, heading = here, new_heading
+        slips.extend(foot_slips(sim))
+        contacts += bool(sim.leg_contacts())
+        fell |= has_fallen(sim)
+    return PatternRun(
+        pattern=pattern,
+        v=v,
+        seed=seed,
+        vx_m_s=forward / duration_s,
+        vy_m_s=sideways / duration_s,
+        yaw_rate_deg_s=math.degrees(turned) / duration_s,
+        slip_m_s=float(np.mean(slips)) if slips else 0.0,
+        leg_contact_ticks=contacts,
+        fell=fell,
+        final_heading_rad=heading,
+        path=[(float(x), float(y)) for x, y in path],
+    )
 
 
 @dataclass(frozen=True)
@@ -158,21 +175,18 @@ def sideways_check(pattern: str, v: float, seed: int = 0) -> SidewaysCheck:
     """Walk ``pattern`` from rest until the centre of mass is ``SIDEWAYS_CHECK_M`` away."""
     controller = LocomotionController(pattern=pattern)
     sim = AmosSimulation(SimConfig(start_yaw_rad=start_heading(seed)), scenario=None, seed=seed)
-    try:
+    with ClosedLoop(sim, controller) as loop:
         start = sim.centre_of_mass()[:2]
         heading0 = yaw_of(sim.body_pose()[1])
         worst = 0.0
         distance = 0.0
         while sim.time < SIDEWAYS_CHECK_MAX_S and distance < SIDEWAYS_CHECK_M:
-            sim.apply_command(controller.step(v))
-            sim.step()
+            loop.tick(v)
             distance = float(np.linalg.norm(sim.centre_of_mass()[:2] - start))
             worst = max(worst, abs(wrap_angle(yaw_of(sim.body_pose()[1]) - heading0)))
         return SidewaysCheck(
             pattern, v, distance, sim.time, math.degrees(worst), distance / sim.time
         )
-    finally:
-        sim.close()
 
 
 @dataclass(frozen=True)
