@@ -98,12 +98,20 @@ for entry in "${selected[@]}"; do
     -exec cp -p {} "$work/helpers/" \;
   cp -p "$AMOS_ROOT/conftest.py" "$work/conftest.py"
   find "$work" -name __pycache__ -prune -exec rm -rf {} +
+  # The emulator tests talk to the bus emulator over a pseudo-terminal with the SDK's wall-clock
+  # timeouts: at nice 15 on a loaded machine their replies come late (seen: COMM_RX_TIMEOUT
+  # where a corrupt reply was due) and mutmut refuses a clean run that fails. They cover the
+  # SDK and the emulator, not calibration, safety or health; control_table keeps them.
+  ignore=""
+  if [ "$pkg" = amos_hardware ] && [ "$mod" != control_table ]; then
+    ignore=', "--ignore-glob=test/test_emulator*.py"'
+  fi
   cat > "$work/pyproject.toml" <<EOF
 # Written by scripts/mutate.sh; the pytest settings follow the repository's pyproject.toml.
 [tool.mutmut]
 source_paths = ["$pkg"]
 only_mutate = ["$pkg/$mod.py"]
-pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-m", "not graph and not slow", "--timeout=300"]
+pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-m", "not graph and not slow", "--timeout=300"$ignore]
 pytest_add_cli_args_test_selection = ["test/"]
 use_git_change_detection = false
 also_copy = ["helpers", "conftest.py"]
