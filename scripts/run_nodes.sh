@@ -3,7 +3,8 @@
 # node as `ros2 run` would, from this shell. Every output line is prefixed with its node's name;
 # Ctrl-C (or SIGTERM) stops them all cleanly. Each node runs in a process group of its own and
 # the stop signal goes to the whole group (the real `ros2 run` passes none on to its node).
-# The controller nodes run on the simulation's /clock (use_sim_time).
+# The controller nodes run on the simulation's /clock (use_sim_time); ico_node keeps rho1 in
+# $ROS_HOME/amos/<namespace>/rho1.json.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
@@ -29,6 +30,13 @@ while [ $# -gt 0 ]; do
   shift
 done
 extra=("$@")
+# ico_node keeps rho1 in $ROS_HOME/amos/<namespace>/rho1.json (as the launch file and
+# amos_controller do); `-- -p weight_file:=PATH` (empty: not stored) decides otherwise.
+namespace=amos
+for arg in "${extra[@]}"; do
+  case "$arg" in __ns:=*) namespace=${arg#__ns:=}; namespace=${namespace#/} ;; esac
+done
+weight=(-p "weight_file:=${ROS_HOME:-$HOME/.ros}/amos/$namespace/rho1.json")
 
 groups=()
 start() { # start NAME PKG EXE [ROS ARGS]
@@ -52,7 +60,7 @@ trap stop INT TERM
 amos_say "ROS_DOMAIN_ID=$ROS_DOMAIN_ID discovery=$ROS_AUTOMATIC_DISCOVERY_RANGE mode=$mode"
 sim_time=(-p use_sim_time:=true)
 start preprocess amos_preprocess preprocess_node "${sim_time[@]}"
-start ico amos_learning ico_node "${sim_time[@]}"
+start ico amos_learning ico_node "${sim_time[@]}" "${weight[@]}"
 start cpg amos_cpg cpg_node "${sim_time[@]}"
 start sim amos_sim_bridge sim_bridge_node -p mode:="$mode" "${bridge_args[@]}"
 amos_say "running; watch with: ./scripts/echo.sh /amos/learning/rho1 (Ctrl-C stops all)"

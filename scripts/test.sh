@@ -16,6 +16,8 @@ unset ROS_STATIC_PEERS
 scratch="$(mktemp -d /tmp/amos-test.XXXXXX)"
 trap 'rm -rf "$scratch"' EXIT
 export ROS_LOG_DIR="$scratch/ros_log"
+# What a bring-up keeps in ROS_HOME (the learned weight) stays in the run's scratch folder too.
+export ROS_HOME="$scratch/ros_home"
 export AMOS_TEST_SCRATCH="$scratch"
 export MPLBACKEND=Agg
 

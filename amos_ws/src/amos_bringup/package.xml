@@ -13,6 +13,7 @@
   <exec_depend>amos_cpg</exec_depend>
   <exec_depend>amos_sim_bridge</exec_depend>
   <exec_depend>amos_hardware</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 

@@ -1,6 +1,6 @@
 """The AMOS node graph: ros2 launch amos_bringup amos.launch.py [robot:=sim|hardware]
 [mode:=realtime|lockstep] [namespace:=amos] [predator:=true|false] [use_sim_time:=true|false]
-[composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000]
+[composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000] [weight_file:=PATH]
 
 Starts preprocess_node, ico_node and cpg_node, each with its package's params file
 (share/<pkg>/config/<pkg>.yaml), and the robot: with robot:=sim (the default) sim_bridge_node,
@@ -9,13 +9,17 @@ hardware_bridge_node on the servo bus at port:= and baud_rate:=, the controller 
 clock (use_sim_time is then false whatever it is set to) and no simulator in any process; the
 robot stays limp until its ~/torque_on service is called. With composed:=true the three
 controller nodes run in one process (amos_bringup's amos_controller) with the same files.
+ico_node keeps rho1 in weight_file (default $ROS_HOME/amos/<namespace>/rho1.json, ROS_HOME
+defaulting to ~/.ros), so a relaunch goes on from what was learned; weight_file:=none stores
+nothing.
 Ctrl-C stops them all; the hardware bridge turns torque off first.
 """
 
-from launch import LaunchDescription
+from launch import LaunchContext, LaunchDescription, Substitution
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import (
+    EnvironmentVariable,
     EqualsSubstitution,
     LaunchConfiguration,
     PathJoinSubstitution,
@@ -35,6 +39,22 @@ BRIDGE = ("amos_sim_bridge", "sim_bridge_node")
 HARDWARE_BRIDGE = ("amos_hardware", "hardware_bridge_node")
 #: The three controller nodes in one process (composed:=true).
 COMPOSED = ("amos_bringup", "amos_controller")
+
+
+#: What weight_file:= takes for "store nothing" (ros2 launch refuses an empty value).
+NO_WEIGHT_FILE = "none"
+
+
+class WeightFile(Substitution):
+    """The weight_file launch argument as ico_node's parameter: ``none`` becomes empty."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._argument = LaunchConfiguration("weight_file")
+
+    def perform(self, context: LaunchContext) -> str:
+        value = self._argument.perform(context)
+        return "" if value == NO_WEIGHT_FILE else value
 
 
 def _params_file(package: str) -> PathJoinSubstitution:
@@ -91,6 +111,22 @@ def generate_launch_description() -> LaunchDescription:
             description="the controller nodes run on the simulation's /clock",
         ),
         DeclareLaunchArgument(
+            "weight_file",
+            default_value=PathJoinSubstitution(
+                [
+                    EnvironmentVariable(
+                        "ROS_HOME",
+                        default_value=PathJoinSubstitution([EnvironmentVariable("HOME"), ".ros"]),
+                    ),
+                    "amos",
+                    LaunchConfiguration("namespace"),
+                    "rho1.json",
+                ]
+            ),
+            description="where ico_node keeps rho1 across bring-ups "
+            f"($ROS_HOME/amos/<namespace>/rho1.json); {NO_WEIGHT_FILE}: not stored",
+        ),
+        DeclareLaunchArgument(
             "composed",
             default_value="false",
             choices=["true", "false"],
@@ -111,12 +147,20 @@ def generate_launch_description() -> LaunchDescription:
         )
     }
     composed = LaunchConfiguration("composed")
+    weight = {"weight_file": ParameterValue(WeightFile(), value_type=str)}
     nodes = [
-        _node(package, executable, sim_time, condition=UnlessCondition(composed))
+        _node(
+            package,
+            executable,
+            {**sim_time, **(weight if executable == "ico_node" else {})},
+            condition=UnlessCondition(composed),
+        )
         for package, executable in CONTROLLER
     ]
     packages = tuple(package for package, _ in CONTROLLER)
-    nodes.append(_node(*COMPOSED, sim_time, packages, condition=IfCondition(composed)))
+    nodes.append(
+        _node(*COMPOSED, {**sim_time, **weight}, packages, condition=IfCondition(composed))
+    )
     nodes.append(
         _node(
             *BRIDGE,

@@ -7,6 +7,7 @@ crash or restart never loses what was learned.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 from amos_common.diagnostics import (
@@ -38,7 +39,7 @@ from amos_learning.filters import (
     Resonator,
 )
 from amos_learning.ico import DEFAULT_MU, DEFAULT_RHO0, DEFAULT_RHO1_MAX, IcoLearner
-from amos_learning.weight_store import WeightStore
+from amos_learning.weight_store import WeightStore, default_weight_file
 
 #: Upper ends of the ranges (ours; the paper gives only mu = 0.35 and rho0 = 1). One paired
 #: onset adds mu, so a mu of 2 fills the default ceiling in one trial; with rho0 and rho1_max at
@@ -116,14 +117,25 @@ PARAMETERS = (
 
 
 class IcoNode(Node):
-    """The learner neuron v = rho0*u0 + rho1*u1 with u0 = US, u1 = CS."""
+    """The learner neuron v = rho0*u0 + rho1*u1 with u0 = US, u1 = CS.
 
-    def __init__(self, **node_options: Any) -> None:
+    ``store_by_default``: weight_file defaults to $ROS_HOME/amos/<namespace>/rho1.json instead of
+    empty (the bring-ups keep the weight: the launch file, run_nodes.sh, amos_controller);
+    ``-p weight_file:=...`` or a params file still decides, and empty turns storing off."""
+
+    def __init__(self, store_by_default: bool = False, **node_options: Any) -> None:
         node_options.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NodeNames.ICO, **node_options)
         self._learner = IcoLearner()
         self._filter_settings: tuple[str, float, float] | None = None
-        self.params = ValidatedParameters(self, PARAMETERS, check=self._check, apply=self._apply)
+        specs = PARAMETERS
+        if store_by_default:
+            stored = str(default_weight_file(self.get_namespace()))
+            specs = tuple(
+                replace(spec, default=stored) if spec.name == "weight_file" else spec
+                for spec in PARAMETERS
+            )
+        self.params = ValidatedParameters(self, specs, check=self._check, apply=self._apply)
         self._apply(self.params.values)
         self._store = (
             WeightStore(self.params["weight_file"]) if self.params["weight_file"] else None

@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,6 +73,22 @@ def _parse(text: str) -> float:
         raise _CorruptFileError(
             f"rho1 must be a finite number, the file holds {content['rho1']!r}"
         ) from None
+
+
+#: Where a bring-up stores rho1 unless told otherwise: $ROS_HOME/amos/<namespace>/rho1.json,
+#: beside ROS's own logs (ROS_HOME defaults to ~/.ros, as ROS's does).
+WEIGHT_FILE_NAME = "rho1.json"
+
+
+def default_weight_file(namespace: str, environ: Mapping[str, str] | None = None) -> Path:
+    """The file a bring-up keeps the weight of the graph in ``namespace`` in (``/fleet/robot1``
+    -> $ROS_HOME/amos/fleet/robot1/rho1.json; the root namespace -> $ROS_HOME/amos/rho1.json)."""
+    environ = os.environ if environ is None else environ
+    home = environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    parts = [part for part in namespace.split("/") if part]
+    if any(part in (".", "..") for part in parts):
+        raise ValueError(f"a namespace has no . or .. parts, got {namespace!r}")
+    return Path(home, "amos", *parts, WEIGHT_FILE_NAME)
 
 
 class WeightStore:

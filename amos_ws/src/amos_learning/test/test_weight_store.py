@@ -305,3 +305,22 @@ def test_a_save_killed_before_its_rename_leaves_the_last_value_and_is_cleaned_up
     assert neighbour.read_text() == "someone else's"
     store.save(0.7)
     assert store.load() == LoadResult(0.7, None, None)
+
+
+@pytest.mark.parametrize(
+    ("namespace", "parts"),
+    [("/amos", ("amos",)), ("/fleet/robot1", ("fleet", "robot1")), ("/", ()), ("amos", ("amos",))],
+)
+def test_a_bring_up_keeps_the_weight_under_ros_home_by_namespace(namespace, parts) -> None:
+    path = weight_store.default_weight_file(namespace, {"ROS_HOME": "/r"})
+    assert path == Path("/r", "amos", *parts, "rho1.json")
+
+
+def test_without_ros_home_the_weight_is_kept_under_dot_ros_as_ros_keeps_its_logs() -> None:
+    path = weight_store.default_weight_file("/amos", {})
+    assert path == Path.home() / ".ros" / "amos" / "amos" / "rho1.json"
+
+
+def test_a_namespace_cannot_lead_the_weight_file_out_of_ros_home() -> None:
+    with pytest.raises(ValueError, match=r"\.\."):
+        weight_store.default_weight_file("/amos/../..", {"ROS_HOME": "/r"})
