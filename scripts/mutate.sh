@@ -98,13 +98,15 @@ for entry in "${selected[@]}"; do
     -exec cp -p {} "$work/helpers/" \;
   cp -p "$AMOS_ROOT/conftest.py" "$work/conftest.py"
   find "$work" -name __pycache__ -prune -exec rm -rf {} +
-  # The emulator tests talk to the bus emulator over a pseudo-terminal with the SDK's wall-clock
-  # timeouts: at nice 15 on a loaded machine their replies come late (seen: COMM_RX_TIMEOUT
-  # where a corrupt reply was due) and mutmut refuses a clean run that fails. They cover the
-  # SDK and the emulator, not calibration, safety or health; control_table keeps them.
+  # The tests that talk to the bus emulator over a pseudo-terminal (test_emulator*, and
+  # test_calibrate through calibrate.main) wait for replies with the SDK's wall-clock timeouts:
+  # at nice 15 on a loaded machine the replies come late (seen: COMM_RX_TIMEOUT where a corrupt
+  # reply was due, calibrate.main returning 1) and mutmut refuses a clean run that fails. They
+  # are left out of the calibration, safety and health runs (test_calibration, test_safety and
+  # test_health test those directly); control_table keeps them.
   ignore=""
   if [ "$pkg" = amos_hardware ] && [ "$mod" != control_table ]; then
-    ignore=', "--ignore-glob=test/test_emulator*.py"'
+    ignore=', "--ignore-glob=test/test_emulator*.py", "--ignore=test/test_calibrate.py"'
   fi
   cat > "$work/pyproject.toml" <<EOF
 # Written by scripts/mutate.sh; the pytest settings follow the repository's pyproject.toml.
