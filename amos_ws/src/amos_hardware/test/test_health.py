@@ -122,3 +122,9 @@ def test_forget_starts_a_servo_afresh() -> None:
     assert bus.servos[1].last_good_s == -math.inf
     assert bus.in_error() == [] and bus.silent() == []
     assert bus.servos[2].state is not None  # the others keep their health
+
+
+def test_the_age_of_the_last_good_read_is_given_to_the_millisecond() -> None:
+    bus = BusHealth(JOINTS)
+    bus.update(1.0, _read({1: _state(), 2: _state()}))
+    assert bus.values(1.1234)["tr_coxa.last_good_read_s"] == 0.123
