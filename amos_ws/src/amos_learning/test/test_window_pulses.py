@@ -89,6 +89,9 @@ def test_the_window_through_the_resonator_is_the_same_at_any_tick_rate() -> None
     fine = learning_window(intervals, "resonator", rate_hz=140.0)
     coarse = learning_window(intervals, "resonator", rate_hz=56.0)
     assert np.allclose(coarse, fine, atol=0.004)
+    # And the control tick (14 Hz, the default) to within 0.012: its first-order error is about
+    # twice the 14 -> 28 Hz difference (0.0054 at T = 0).
+    assert np.allclose(learning_window(intervals, "resonator"), coarse, atol=0.012)
 
 
 def test_a_non_finite_interval_is_refused_by_name() -> None:
