@@ -36,7 +36,7 @@ amos_cpg motor
 amos_sim_bridge protocols
 amos_sim_bridge predator
 amos_experiment metrics
-amos_experiment sweep RunSpec,Grid,make_row,_format_time,Progress,number_or_inf,spread,summarise,_values,parse_fixed,grid_from_options
+amos_studies sweep RunSpec,Grid,make_row,_format_time,Progress,number_or_inf,spread,summarise,_values,parse_fixed,grid_from_options
 amos_hardware calibration
 amos_hardware safety
 amos_hardware health
@@ -84,9 +84,15 @@ amos_leak_check
 
 for entry in "${selected[@]}"; do
   read -r pkg mod functions <<< "$entry"
+  if [ ! -f "$AMOS_WS/src/$pkg/$pkg/$mod.py" ]; then
+    # The packages are being split up: a module that moved is found in its new package.
+    moved=$(cd "$AMOS_WS/src" && compgen -G "*/*/$mod.py" | awk -F/ '$1 == $2' || true)
+    [ "$(wc -w <<< "$moved")" = 1 ] || amos_die "no $pkg/$mod.py, and not one other package has it: ${moved:-none}"
+    amos_say "mutate: $pkg.$mod is now ${moved%%/*}.$mod"
+    pkg=${moved%%/*}
+  fi
   src="$AMOS_WS/src/$pkg"
   work="$scratch_root/$pkg.$mod"
-  [ -f "$src/$pkg/$mod.py" ] || amos_die "no $src/$pkg/$mod.py"
   [ "$fresh" = 1 ] && rm -rf "$work"
   mkdir -p "$work"
   # A fresh copy of sources and tests (cp -p keeps the times mutmut's cache compares).
