@@ -53,6 +53,35 @@ amos_pybullet_wheel() {
   step "pybullet $version built in $((SECONDS - started)) s: $(ls "$wheel_cache"/pybullet-"$version"-"$tag"-*.whl)"
 }
 
+# colcon (setuptools) only ever adds to build/ and install/: a module, executable or params file
+# moved to another package, or a package removed from src/, would linger there and still import.
+# Before a build a package no longer in src/ goes, with setuptools' staging copies of the others;
+# after it, what a package's install did not write (build/PKG/install.log) goes from its modules,
+# executables and params files. Nothing else is removed: the install stays usable meanwhile.
+amos_drop_stale_packages() {
+  local dir pkg
+  for dir in "$AMOS_WS"/build/*/ "$AMOS_INSTALL"/*/; do
+    [ -d "$dir" ] || continue
+    pkg=$(basename "$dir")
+    if [ -f "$AMOS_WS/src/$pkg/package.xml" ]; then
+      rm -rf "${AMOS_WS:?}/build/$pkg/build"
+    else
+      rm -rf "${AMOS_WS:?}/build/$pkg" "${AMOS_INSTALL:?}/$pkg"
+    fi
+  done
+}
+amos_prune_install() {
+  local dir pkg log
+  for dir in "$AMOS_INSTALL"/*/; do
+    pkg=$(basename "$dir")
+    log="$AMOS_WS/build/$pkg/install.log"
+    [ -f "$log" ] || continue
+    { find "$dir"lib/python3*/site-packages/"$pkg" "$dir"lib/"$pkg" "$dir"share/"$pkg"/config \
+        -type f ! -path '*/__pycache__/*' 2>/dev/null || true; } \
+      | { grep -vxF -f "$log" || true; } | xargs -r -d '\n' rm -f
+  done
+}
+
 stamp_of() { # a hash of what a step depends on
   cat "$@" 2>/dev/null | sha256sum | cut -d' ' -f1
 }
@@ -121,9 +150,11 @@ src_stamp=$( (cd "$AMOS_WS/src" && find . -type f ! -path '*/__pycache__/*' ! -n
 src_stamp="$src_stamp-$req_stamp"
 if [ "$(cat "$AMOS_WS/.amos-build" 2>/dev/null)" != "$src_stamp" ] || [ ! -f "$AMOS_INSTALL/setup.bash" ]; then
   step "colcon build of amos_ws"
+  amos_drop_stale_packages
   (cd "$AMOS_WS" && colcon --log-base log build --event-handlers console_cohesion- summary+ \
      > "$AMOS_WS/colcon-build.log" 2>&1) \
     || { tail -n 40 "$AMOS_WS/colcon-build.log" >&2; fail "colcon build" "see amos_ws/colcon-build.log"; }
+  amos_prune_install
   echo "$src_stamp" > "$AMOS_WS/.amos-build"
 else
   step "workspace build up to date"
