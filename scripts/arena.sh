@@ -9,4 +9,4 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/lib/common.sh"
 amos_prepare_offline
-python -m amos_experiment.arena "$@"
+python -m amos_studies.arena "$@"

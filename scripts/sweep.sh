@@ -11,6 +11,6 @@ source "$here/lib/common.sh"
 amos_prepare_offline
 if [ "${1:-}" = "--science" ]; then
   shift
-  exec python -m amos_experiment.science "$@"
+  exec python -m amos_studies.science "$@"
 fi
-exec python -m amos_experiment.sweep "$@"
+exec python -m amos_studies.sweep "$@"

@@ -14,9 +14,9 @@ import pytest
 import yaml
 from amos_common.qos import LATCHED_QOS
 from amos_cpg.cpg_node import CpgNode
-from amos_experiment.recorder_node import RECORDED_TOPICS
 from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
+from amos_recorder.recorder_node import RECORDED_TOPICS
 from amos_testing import Graph, start_bridge
 from ros2_cli import ros2_env
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from amos_experiment.run_experiment import ExperimentConfig, run
+from amos_experiment.experiment import ExperimentConfig, run
 from amos_testing import ROOT
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -48,7 +48,7 @@ def test_a_stop_signal_mid_run_stops_it_between_spins_and_keeps_what_was_recorde
     spins. Here the "signal" comes with the progress line that reports the first approach."""
     import signal
 
-    from amos_experiment.run_experiment import StopRequestedError
+    from amos_experiment.experiment import StopRequestedError
 
     progress: list[str] = []
     config = ExperimentConfig(attacks=3, mu=0.35, namespace=f"/exp_{tmp_path.name}")
@@ -84,7 +84,7 @@ def test_main_exits_130_when_the_signal_lands_inside_rclpy_native_code(
             os.kill(os.getpid(), signal.SIGINT)  # handled before os.kill returns
         except BaseException as error:
             raise TypeError("Unable to convert function return value") from error
-        run_experiment._check_stop(stop_signal)  # the next spin
+        run_experiment.check_stop(stop_signal)  # the next spin
         raise AssertionError("the stop was not seen")
 
     monkeypatch.setattr(run_experiment, "run", run_with_a_signal_inside_native_code)
@@ -127,7 +127,7 @@ def assert_bag_holds_every_topic(bag: Path, result) -> None:
     topic of the graph each tick, TF and the robot description for a viewer, the QoS."""
     import yaml
     from amos_common.names import Frames, Topics
-    from amos_experiment.recorder_node import MADE_TOPICS, RECORDED_TOPICS
+    from amos_recorder.recorder_node import MADE_TOPICS, RECORDED_TOPICS
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 

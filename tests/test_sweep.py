@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from amos_experiment.sweep import Grid, Progress, main, read_csv, run_sweep, spread, summarise
+from amos_studies.sweep import Grid, Progress, main, read_csv, run_sweep, spread, summarise
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 

@@ -15,7 +15,7 @@ EXECUTABLES = {
     "amos_learning": "ico_node",
     "amos_cpg": "cpg_node",
     "amos_sim_bridge": "sim_bridge_node",
-    "amos_experiment": "recorder_node",
+    "amos_recorder": "recorder_node",
 }
 PACKAGES = ["amos_common", *EXECUTABLES]
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from amos_bench.common import CONTROLLER, cpu_burner
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
+from amos_experiment.experiment import ExperimentConfig, run
 from amos_experiment.node_launch import PACKAGES
-from amos_experiment.run_experiment import ExperimentConfig, run
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState

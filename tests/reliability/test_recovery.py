@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 from amos_common.names import Topics
+from amos_experiment.experiment import EXECUTABLES, ExperimentConfig, Supervisor, run
 from amos_experiment.node_launch import PACKAGES
-from amos_experiment.run_experiment import EXECUTABLES, ExperimentConfig, Supervisor, run
 from amos_learning.ico_node import IcoNode
 from amos_testing import ROOT, ico_outputs, send_tick
 from nav_msgs.msg import Odometry

@@ -18,9 +18,9 @@ import pytest
 from amos_bench.common import descendants
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.robot import JOINT_NAMES
+from amos_experiment.experiment import CONTROLLER_TOPICS
 from amos_experiment.node_launch import PACKAGES
-from amos_experiment.recorder_node import RecorderNode
-from amos_experiment.run_experiment import CONTROLLER_TOPICS
+from amos_recorder.recorder_node import RecorderNode
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
 from amos_testing import Graph, NodeProcess, query
 from sensor_msgs.msg import JointState

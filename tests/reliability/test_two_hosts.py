@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 from amos_common import lifecycle
 from amos_common.names import NodeNames
+from amos_experiment.experiment import ExperimentConfig, run
 from amos_experiment.node_launch import node_command, start_node, stop_nodes
-from amos_experiment.run_experiment import ExperimentConfig, run
 from amos_testing import ROOT, skip_or_fail, stack_dump
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]

@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 PACKAGE = "amos_experiment"
@@ -11,18 +9,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="amos-ros maintainers",
     maintainer_email="maintainers@amos-ros.org",
-    description="The AMOS predator-recognition learning experiment: recorder, metrics, figure and MCAP log.",
+    description="The AMOS predator-recognition learning experiment: the run (experiment.run) and its command line, the metrics, the figure and the video.",
     license="Apache-2.0",
     extras_require={"test": ["pytest"]},
-    entry_points={
-        "console_scripts": [
-            "recorder_node = amos_experiment.recorder_node:main",
-        ],
-    },
 )

@@ -17,8 +17,8 @@ def sim_only(ticks: int, v: float = 0.5) -> dict[str, Any]:
     """The physics floor: the simulation with its predator scenario, stepped by scripted
     commands from the locomotion network, no ROS."""
     from amos_cpg.motor import LocomotionController
-    from amos_experiment.closed_loop import ClosedLoop
     from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
+    from amos_studies.closed_loop import ClosedLoop
 
     sim = AmosSimulation(SimConfig(), ScenarioConfig(), seed=0)
     with ClosedLoop(sim, LocomotionController()) as loop:
@@ -42,10 +42,10 @@ def graph(
     launcher: Sequence[str],
     memory: MemoryLog,
 ) -> dict[str, Any]:
-    """One experiment run (``run_experiment.run``) in lockstep: the real-time factor of its
+    """One experiment run (``experiment.run``) in lockstep: the real-time factor of its
     stepping phase (first to last tick, as for the simulation alone) and the wall time of the
     whole run (start-up, discovery, the run, the report)."""
-    from amos_experiment.run_experiment import ExperimentConfig, run
+    from amos_experiment.experiment import ExperimentConfig, run
 
     config = ExperimentConfig(
         attacks=attacks,

@@ -48,10 +48,10 @@ from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.qos import TICK_QOS
 from amos_experiment import metrics
+from amos_experiment.experiment import CONTROLLER_TOPICS, ExperimentConfig
 from amos_experiment.node_launch import COMPOSED_CONTROLLER
-from amos_experiment.recorder_node import RecorderNode
-from amos_experiment.run_experiment import CONTROLLER_TOPICS, ExperimentConfig
 from amos_learning.ico import DEFAULT_RHO1_MAX
+from amos_recorder.recorder_node import RecorderNode
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.node import Node

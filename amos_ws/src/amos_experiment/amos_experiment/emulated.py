@@ -88,7 +88,7 @@ def controller_parameters(
     out_dir: Path, mu: float, profile: str, weight_file: str
 ) -> dict[str, dict[str, Any]]:
     """The simulation experiment's controller parameters, on the wall clock (no /clock)."""
-    from amos_experiment.run_experiment import ExperimentConfig
+    from amos_experiment.experiment import ExperimentConfig
 
     parameters = ExperimentConfig(mu=mu, profile=profile).node_parameters(out_dir)
     parameters = {name: {**parameters[name], "use_sim_time": False} for name in CONTROLLER}

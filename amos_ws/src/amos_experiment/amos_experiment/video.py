@@ -22,10 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from amos_recorder.bag import BAG_FOLDER
+from amos_recorder.recording import read_csv
 from amos_sim_bridge.geometry import yaw_of
-
-from amos_experiment.bag import BAG_FOLDER
-from amos_experiment.recording import read_csv
 
 WIDTH, HEIGHT = 256, 192
 #: Frames per second of simulated time (the video plays in real time).

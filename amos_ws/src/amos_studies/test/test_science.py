@@ -3,7 +3,7 @@
 import math
 
 import pytest
-from amos_experiment.science import predicted_attacks, replace_blocks, v_star
+from amos_studies.science import predicted_attacks, replace_blocks, v_star
 
 #: Speeds of the escape profile at v = 0, 0.35, 0.7, 1 (docs/model.md §4).
 SPEEDS = [(0.0, 0.058), (0.35, 0.112), (0.7, 0.151), (1.0, 0.171)]

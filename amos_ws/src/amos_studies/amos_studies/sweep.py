@@ -1,6 +1,6 @@
 """Sweeps: a grid of learning experiments x seeds, several at once, resumable.
 
-    python -m amos_experiment.sweep --out DIR [--mu 0.2,0.35 --protocol delay,trace ...]
+    python -m amos_studies.sweep --out DIR [--mu 0.2,0.35 --protocol delay,trace ...]
         [--seeds 20 --seed-start 100] [--attacks N] [--stop-when-learned]
         [--set EXE:NAME=VALUE ...] [--jobs 2 | --scheduler ADDRESS] [--processes]
 
@@ -143,7 +143,7 @@ class RunSpec:
 
     def experiment_config(self) -> Any:
         """The ExperimentConfig of this run."""
-        from amos_experiment.run_experiment import ExperimentConfig
+        from amos_experiment.experiment import ExperimentConfig
 
         config: dict[str, Any] = {"seed": self.seed, "attacks": self.attacks}
         bridge: dict[str, Any] = {}
@@ -240,7 +240,7 @@ def run_one(spec_data: dict[str, Any], run_dir: str) -> dict[str, Any]:
             MPLBACKEND="Agg",
         )
         environment.pop("ROS_STATIC_PEERS", None)
-        command = [sys.executable, "-m", "amos_experiment.sweep", "--run-one", str(folder)]
+        command = [sys.executable, "-m", "amos_studies.sweep", "--run-one", str(folder)]
         process = start_node(command, folder / "run.log", env=environment)
         _RUNNING.add(process)
         try:
@@ -284,8 +284,8 @@ def make_row(
 
 def _run_in_this_process(folder: Path) -> int:
     """The child of :func:`run_one`: the experiment of folder/spec.json, written to folder."""
-    from amos_experiment.bag import BAG_FOLDER
-    from amos_experiment.run_experiment import run
+    from amos_experiment.experiment import run
+    from amos_recorder.bag import BAG_FOLDER
 
     spec = RunSpec.from_dict(json.loads((folder / "spec.json").read_text()))
     config = spec.experiment_config()
@@ -394,53 +394,86 @@ def run_sweep(
     )
     started = time.monotonic()
     submit, shutdown = _executor(jobs, scheduler)
-    retried: set[str] = set()
     try:
-        pending = {
-            submit(spec.as_dict(), str(out_dir / "runs" / run_id)): (spec, run_id)
-            for spec, run_id in todo
-        }
-        progress.running = min(len(pending), jobs if scheduler is None else len(pending))
-        progress.show(force=True)
-        while pending:
-            finished = [future for future in pending if future.done()]
-            if not finished:
-                time.sleep(0.5)
-                progress.show()
-                continue
-            for future in finished:
-                spec, run_id = pending.pop(future)
-                row = _row_of(future, spec)
-                if row["error"].startswith("recording incomplete") and run_id not in retried:
-                    retried.add(run_id)
-                    out(f"\nsweep: {run_id}: {row['error']}; running it again")
-                    pending[submit(spec.as_dict(), str(out_dir / "runs" / run_id))] = (spec, run_id)
-                    continue
-                row["commit"] = commit
-                _save_row(out_dir / "runs" / run_id, row)
-                rows[run_id] = row
-                progress.done += 1
-                if row["status"] != "ok":
-                    progress.failed += 1
-                    out(f"\nsweep: run {run_id} failed: {row['error'][:300]}")
-                progress.running = min(len(pending), jobs if scheduler is None else len(pending))
-                _write_csv(out_dir / "sweep.csv", [rows[i] for i in ids if i in rows])
-            progress.show(force=True)
+        at_once = jobs if scheduler is None else None
+        _run_all(todo, out_dir, ids, rows, commit, submit, progress, at_once, out)
     except BaseException:
         for process in list(_RUNNING):
             kill_group(process)
         raise
     finally:
         shutdown()
+    ran_here = {run_id for _, run_id in todo}
+    return _finish(grid, out_dir, [rows[i] for i in ids if i in rows], ran_here, started, out)
+
+
+def _run_all(
+    todo: list[tuple[RunSpec, str]],
+    out_dir: Path,
+    ids: list[str],
+    rows: dict[str, dict[str, Any]],
+    commit: str | None,
+    submit: Callable[..., Any],
+    progress: Progress,
+    at_once: int | None,
+    out: Callable[[str], None],
+) -> None:
+    """Submit every run of ``todo``, then take each as it finishes into ``rows`` and sweep.csv;
+    a run whose recording came out incomplete runs once more. ``at_once``: how many run at a
+    time (None: as many as were submitted, on Dask)."""
+
+    def running() -> int:
+        return len(pending) if at_once is None else min(len(pending), at_once)
+
+    retried: set[str] = set()
+    pending = {
+        submit(spec.as_dict(), str(out_dir / "runs" / run_id)): (spec, run_id)
+        for spec, run_id in todo
+    }
+    progress.running = running()
+    progress.show(force=True)
+    while pending:
+        finished = [future for future in pending if future.done()]
+        if not finished:
+            time.sleep(0.5)
+            progress.show()
+            continue
+        for future in finished:
+            spec, run_id = pending.pop(future)
+            row = _row_of(future, spec)
+            if row["error"].startswith("recording incomplete") and run_id not in retried:
+                retried.add(run_id)
+                out(f"\nsweep: {run_id}: {row['error']}; running it again")
+                pending[submit(spec.as_dict(), str(out_dir / "runs" / run_id))] = (spec, run_id)
+                continue
+            row["commit"] = commit
+            _save_row(out_dir / "runs" / run_id, row)
+            rows[run_id] = row
+            progress.done += 1
+            if row["status"] != "ok":
+                progress.failed += 1
+                out(f"\nsweep: run {run_id} failed: {row['error'][:300]}")
+            progress.running = running()
+            _write_csv(out_dir / "sweep.csv", [rows[i] for i in ids if i in rows])
+        progress.show(force=True)
+
+
+def _finish(
+    grid: Grid,
+    out_dir: Path,
+    ordered: list[dict[str, Any]],
+    ran_here_ids: set[str],
+    started: float,
+    out: Callable[[str], None],
+) -> list[dict[str, Any]]:
+    """sweep.csv, summary.csv, summary.png and timing.json of the rows; ``ordered`` back."""
     elapsed = time.monotonic() - started
-    ordered = [rows[i] for i in ids if i in rows]
     _write_csv(out_dir / "sweep.csv", ordered)
     summary = summarise(ordered, list(grid.dimensions))
     _write_csv(out_dir / "summary.csv", summary)
-    from amos_experiment import sweep_plots
+    from amos_studies import sweep_plots
 
     sweep_plots.summary_plot(summary, list(grid.dimensions), out_dir / "summary.png")
-    ran_here_ids = {run_id for _, run_id in todo}
     ran_here = [r for r in ordered if r["run_id"] in ran_here_ids]
     busy = sum(float(r["run_wall_s"]) for r in ran_here)
     failed = [r for r in ordered if r["status"] != "ok"]
@@ -643,7 +676,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="sweep.sh",
         description="Run a grid of learning experiments over seeds.",
         epilog="sweep.sh --science --out DIR [--docs docs] runs the studies of docs/science.md "
-        "and draws their figures and tables (python -m amos_experiment.science --help).",
+        "and draws their figures and tables (python -m amos_studies.science --help).",
     )
     parser.add_argument("--out", type=Path, required=False, help="output folder (resumable)")
     for name, (_, key, kind) in DIMENSIONS.items():

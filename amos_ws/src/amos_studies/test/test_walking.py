@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from amos_common.robot import LEGS, SENSOR_INDEX, TRIPOD_A
 from amos_cpg.motor import LocomotionController
-from amos_experiment.gait_check import measure_gait
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.simulation import AmosSimulation
+from amos_studies.gait_check import measure_gait
 
 #: A foot counts as on the ground at this normalised contact reading.
 CONTACT_READING = 0.1

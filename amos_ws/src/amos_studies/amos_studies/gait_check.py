@@ -1,6 +1,6 @@
 """Measure the gait the locomotion controller produces on the simulated robot.
 
-``python -m amos_experiment.gait_check`` walks the robot (no predator) with
+``python -m amos_studies.gait_check`` walks the robot (no predator) with
 ``amos_cpg.motor.LocomotionController(profile="escape")`` at a fixed learner output v for each
 v in {0, 0.35, 0.7, 1} and prints forward speed, lateral drift and yaw per metre walked, foot
 slip, body height, whether it fell, and the simulation's cost per tick.
@@ -29,8 +29,7 @@ from amos_common.robot import SENSOR_INDEX
 from amos_cpg.motor import GaitParams, LocomotionController
 from amos_sim_bridge.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
-
-from amos_experiment.closed_loop import ClosedLoop, window_ticks
+from amos_studies.closed_loop import ClosedLoop, window_ticks
 
 #: The learner outputs the check walks at.
 DEFAULT_VS: tuple[float, ...] = (0.0, 0.35, 0.7, 1.0)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from amos_cpg.motor import LocomotionController
-from amos_experiment.closed_loop import ClosedLoop, window_ticks
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
+from amos_studies.closed_loop import ClosedLoop, window_ticks
 
 
 def _sim() -> AmosSimulation:

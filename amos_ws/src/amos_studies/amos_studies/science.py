@@ -1,4 +1,4 @@
-"""The studies of docs/science.md: each a sweep (amos_experiment.sweep) and its figure and table.
+"""The studies of docs/science.md: each a sweep (amos_studies.sweep) and its figure and table.
 
     ./scripts/sweep.sh --science --out DIR [--docs docs] [--only NAME,...] [--jobs 2]
         [--scheduler ADDRESS]
@@ -31,9 +31,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from amos_common.names import TICK_RATE_HZ
-
-from amos_experiment.sweep import Grid, number_or_inf, run_sweep, spread
-from amos_experiment.sweep_plots import spread_bars
+from amos_studies.sweep import Grid, number_or_inf, run_sweep, spread
+from amos_studies.sweep_plots import spread_bars
 
 #: Seeds of every study: 20 per grid point.
 SEEDS = list(range(100, 120))
@@ -210,7 +209,7 @@ def study_seeds(ctx: Context) -> dict[str, str]:
 
 def gait_speeds() -> list[tuple[float, float]]:
     """(v, forward speed m/s) of the escape profile's gait at each of PREDICTION_VS."""
-    from amos_experiment.gait_check import measure_gait
+    from amos_studies.gait_check import measure_gait
 
     return [(v, measure_gait(v).speed_m_s) for v in PREDICTION_VS]
 
@@ -615,7 +614,7 @@ def provenance(out: Path, command: str) -> str:
     """Which commit the runs of the studies in ``out`` ran on, how long each study's runs took
     (from the first start to the last finish in its rows), and the command that regenerates
     them."""
-    from amos_experiment.sweep import read_csv
+    from amos_studies.sweep import read_csv
 
     by_commit: dict[str, list[str]] = {}
     spans = []

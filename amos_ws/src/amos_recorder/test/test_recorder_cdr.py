@@ -4,7 +4,7 @@ deserialize_message, for every field it uses."""
 import math
 
 import pytest
-from amos_experiment.recorder_node import _cdr_clock, _cdr_float32, _cdr_odom_pose
+from amos_recorder.recorder_node import _cdr_clock, _cdr_float32, _cdr_odom_pose
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
