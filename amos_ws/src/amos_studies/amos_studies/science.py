@@ -31,6 +31,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from amos_common.names import TICK_RATE_HZ
+
 from amos_studies.sweep import Grid, number_or_inf, run_sweep, spread
 from amos_studies.sweep_plots import spread_bars
 
@@ -243,14 +244,82 @@ def _mu_speed_grid() -> Grid:
     )
 
 
-def study_mu_speed(ctx: Context) -> dict[str, str]:
-    rows = ctx.sweep("mu_speed", _mu_speed_grid())
+def _cached_gait_speeds(ctx: Context) -> list[tuple[float, float]]:
+    """The gait's speed at each v (gait_speeds), measured once per output folder."""
     cache = ctx.out / "mu_speed" / "gait_speeds.json"
     if cache.exists():
-        speeds = [tuple(p) for p in json.loads(cache.read_text())]
-    else:
-        speeds = gait_speeds()
-        cache.write_text(json.dumps(speeds) + "\n")
+        return [tuple(p) for p in json.loads(cache.read_text())]
+    speeds = gait_speeds()
+    cache.write_text(json.dumps(speeds) + "\n")
+    return speeds
+
+
+def _mu_speed_panel(
+    axis: Any,
+    speed: float,
+    speeds: list[tuple[float, float]],
+    rows: list[dict[str, Any]],
+    mus: np.ndarray,
+    cells: dict[tuple[float, float], str],
+) -> None:
+    """One predator speed's panel: the prediction, each μ's runs and their spread; the table's
+    cells of that speed go into ``cells``."""
+    nominal = v_star(speed, speeds)
+    band = [v_star(speed * f, speeds) for f in (0.9, 1.1)]
+    axis.step(
+        mus,
+        [predicted_attacks(m, nominal) for m in mus],
+        where="mid",
+        color="black",
+        linewidth=1,
+        label="ceil(v*/μ) + 1",
+    )
+    axis.fill_between(
+        mus,
+        [predicted_attacks(m, band[0]) for m in mus],
+        [min(predicted_attacks(m, band[1]), 9) for m in mus],
+        step="mid",
+        color="grey",
+        alpha=0.2,
+        label="the same for the speed ± 10 %",
+    )
+    stats = []
+    for mu in MU_VALUES:
+        members = _select(rows, mu=mu, approach_speed=speed)
+        values = [_attacks_to_learn(r) for r in members]
+        s = spread(values)
+        stats.append(s)
+        finite = [v for v in values if math.isfinite(v)]
+        offsets = np.linspace(-0.012, 0.012, len(finite)) if finite else []
+        axis.scatter(mu + np.asarray(offsets), finite, s=6, color="tab:blue", alpha=0.35)
+        never = len(values) - len(finite)
+        note = f", {never} never in 8" if never else ""
+        cells[(mu, speed)] = (
+            f"{_fmt(s, limit=8)}{note} (pred. {predicted_attacks(mu, nominal):.0f})"
+        )
+    finite_stats = [(m, s) for m, s in zip(MU_VALUES, stats) if math.isfinite(s["median"])]
+    axis.errorbar(
+        [m for m, _ in finite_stats],
+        [s["median"] for _, s in finite_stats],
+        yerr=[
+            [s["median"] - s["low"] for _, s in finite_stats],
+            [min(s["high"], 9) - s["median"] for _, s in finite_stats],
+        ],
+        marker="o",
+        color="tab:red",
+        capsize=3,
+        linestyle="none",
+        label="median, central 95 %",
+    )
+    axis.set_title(f"predator {speed} m/s ± 10 %", fontsize=9)
+    axis.set_xlabel("μ")
+    axis.set_ylim(0.5, 9.5)
+    axis.grid(alpha=0.3)
+
+
+def study_mu_speed(ctx: Context) -> dict[str, str]:
+    rows = ctx.sweep("mu_speed", _mu_speed_grid())
+    speeds = _cached_gait_speeds(ctx)
     figure, axes = plt.subplots(
         1, len(SPEED_VALUES), figsize=(4.2 * len(SPEED_VALUES), 3.6), sharey=True
     )
@@ -261,57 +330,7 @@ def study_mu_speed(ctx: Context) -> dict[str, str]:
     cells: dict[tuple[float, float], str] = {}
     mus = np.linspace(min(MU_VALUES) * 0.9, 1.05, 200)
     for axis, speed in zip(axes, SPEED_VALUES):
-        nominal = v_star(speed, speeds)
-        band = [v_star(speed * f, speeds) for f in (0.9, 1.1)]
-        axis.step(
-            mus,
-            [predicted_attacks(m, nominal) for m in mus],
-            where="mid",
-            color="black",
-            linewidth=1,
-            label="ceil(v*/μ) + 1",
-        )
-        axis.fill_between(
-            mus,
-            [predicted_attacks(m, band[0]) for m in mus],
-            [min(predicted_attacks(m, band[1]), 9) for m in mus],
-            step="mid",
-            color="grey",
-            alpha=0.2,
-            label="the same for the speed ± 10 %",
-        )
-        stats = []
-        for mu in MU_VALUES:
-            members = _select(rows, mu=mu, approach_speed=speed)
-            values = [_attacks_to_learn(r) for r in members]
-            s = spread(values)
-            stats.append(s)
-            finite = [v for v in values if math.isfinite(v)]
-            offsets = np.linspace(-0.012, 0.012, len(finite)) if finite else []
-            axis.scatter(mu + np.asarray(offsets), finite, s=6, color="tab:blue", alpha=0.35)
-            never = len(values) - len(finite)
-            note = f", {never} never in 8" if never else ""
-            cells[(mu, speed)] = (
-                f"{_fmt(s, limit=8)}{note} (pred. {predicted_attacks(mu, nominal):.0f})"
-            )
-        finite_stats = [(m, s) for m, s in zip(MU_VALUES, stats) if math.isfinite(s["median"])]
-        axis.errorbar(
-            [m for m, _ in finite_stats],
-            [s["median"] for _, s in finite_stats],
-            yerr=[
-                [s["median"] - s["low"] for _, s in finite_stats],
-                [min(s["high"], 9) - s["median"] for _, s in finite_stats],
-            ],
-            marker="o",
-            color="tab:red",
-            capsize=3,
-            linestyle="none",
-            label="median, central 95 %",
-        )
-        axis.set_title(f"predator {speed} m/s ± 10 %", fontsize=9)
-        axis.set_xlabel("μ")
-        axis.set_ylim(0.5, 9.5)
-        axis.grid(alpha=0.3)
+        _mu_speed_panel(axis, speed, speeds, rows, mus, cells)
     axes[0].set_ylabel("attacks to learn (20 seeds)")
     axes[0].legend(fontsize=7, loc="upper right")
     _save(figure, ctx.figures / "mu_speed.png")
@@ -328,6 +347,53 @@ def study_mu_speed(ctx: Context) -> dict[str, str]:
 
 
 # --- the learning trap --------------------------------------------------------------------
+
+
+def _trap_point(
+    axis: Any, k: int, rule: str, rows: list[dict[str, Any]], limit: int, mu: float
+) -> str:
+    """One μ of one attack-end rule: its final ρ1s drawn, its row of the table returned."""
+    members = [
+        r
+        for r in rows
+        if float(r["mu"]) == mu and (rule == "give_up" or float(r["approach_speed"]) == 0.14)
+    ]
+    values = [_attacks_to_learn(r) for r in members]
+    rho1 = spread(float(r["rho1_final"]) for r in members)
+    stalled = 0
+    for r in members:
+        onsets = _floats(r["per_attack.us_onsets"])
+        escapes = str(r["per_attack.cs_escape"]).split(";")
+        stalled += sum(1 for o, e in zip(onsets, escapes) if o == 0 and e != "True")
+    never = sum(1 for v in values if not math.isfinite(v))
+    line = (
+        f"| {mu} | {rule}{' (old)' if rule == 'give_up' else ''} | "
+        f"{_fmt(spread(values), limit=limit)} | {never} | {_fmt(rho1, 2)} | {stalled} |"
+    )
+    finite = [float(r["rho1_final"]) for r in members]
+    axis.scatter(
+        np.full(len(finite), mu) + (k - 0.5) * 0.02 + np.linspace(-0.006, 0.006, len(finite)),
+        finite,
+        s=8,
+        color=("tab:orange", "tab:blue")[k],
+        alpha=0.6,
+        label=f"{rule}" if mu == TRAP_MU[0] else None,
+    )
+    return line
+
+
+def _mark_escape_threshold(ctx: Context, axis: Any) -> None:
+    """v* at 0.14 m/s as a line, once the gait speeds are measured (by study_mu_speed)."""
+    cache = ctx.out / "mu_speed" / "gait_speeds.json"
+    if cache.exists():
+        threshold = v_star(0.14, [tuple(p) for p in json.loads(cache.read_text())])
+        axis.axhline(threshold, color="grey", linestyle=":", linewidth=1)
+        axis.annotate(
+            f"v* = {threshold:.2f} (escape threshold at 0.14 m/s)",
+            (TRAP_MU[0], threshold),
+            fontsize=7,
+            va="bottom",
+        )
 
 
 def study_trap(ctx: Context) -> dict[str, str]:
@@ -349,45 +415,8 @@ def study_trap(ctx: Context) -> dict[str, str]:
     figure, axis = plt.subplots(figsize=(6, 3.6))
     for k, (rule, rows, limit) in enumerate((("give_up", _ok(old), 4), ("pursuit", new, 8))):
         for mu in TRAP_MU:
-            members = [
-                r
-                for r in rows
-                if float(r["mu"]) == mu
-                and (rule == "give_up" or float(r["approach_speed"]) == 0.14)
-            ]
-            values = [_attacks_to_learn(r) for r in members]
-            rho1 = spread(float(r["rho1_final"]) for r in members)
-            stalled = 0
-            for r in members:
-                onsets = _floats(r["per_attack.us_onsets"])
-                escapes = str(r["per_attack.cs_escape"]).split(";")
-                stalled += sum(1 for o, e in zip(onsets, escapes) if o == 0 and e != "True")
-            never = sum(1 for v in values if not math.isfinite(v))
-            lines.append(
-                f"| {mu} | {rule}{' (old)' if rule == 'give_up' else ''} | "
-                f"{_fmt(spread(values), limit=limit)} | {never} | {_fmt(rho1, 2)} | {stalled} |"
-            )
-            finite = [float(r["rho1_final"]) for r in members]
-            axis.scatter(
-                np.full(len(finite), mu)
-                + (k - 0.5) * 0.02
-                + np.linspace(-0.006, 0.006, len(finite)),
-                finite,
-                s=8,
-                color=("tab:orange", "tab:blue")[k],
-                alpha=0.6,
-                label=f"{rule}" if mu == TRAP_MU[0] else None,
-            )
-    cache = ctx.out / "mu_speed" / "gait_speeds.json"
-    if cache.exists():
-        threshold = v_star(0.14, [tuple(p) for p in json.loads(cache.read_text())])
-        axis.axhline(threshold, color="grey", linestyle=":", linewidth=1)
-        axis.annotate(
-            f"v* = {threshold:.2f} (escape threshold at 0.14 m/s)",
-            (TRAP_MU[0], threshold),
-            fontsize=7,
-            va="bottom",
-        )
+            lines.append(_trap_point(axis, k, rule, rows, limit, mu))
+    _mark_escape_threshold(ctx, axis)
     axis.set_xlabel("μ")
     axis.set_ylabel("ρ1 at the end of the run")
     axis.set_title(
