@@ -1,32 +1,33 @@
 """The AMOS node graph: ros2 launch amos_bringup amos.launch.py [robot:=sim|hardware]
 [mode:=realtime|lockstep] [namespace:=amos] [predator:=true|false] [use_sim_time:=true|false]
-[composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000] [weight_file:=PATH]
+[composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000] [weight_file:=PATH|none]
+[params_file:=FILE] [log_level:=info] [respawn:=false|true] [rviz:=false|true]
 
 Starts preprocess_node, ico_node and cpg_node, each with its package's params file
-(share/<pkg>/config/<pkg>.yaml), and the robot: with robot:=sim (the default) sim_bridge_node,
-whose /clock the controller takes when use_sim_time is true (the default); with robot:=hardware
-hardware_bridge_node on the servo bus at port:= and baud_rate:=, the controller on the wall
-clock (use_sim_time is then false whatever it is set to) and no simulator in any process; the
-robot stays limp until its ~/torque_on service is called. With composed:=true the three
-controller nodes run in one process (amos_bringup's amos_controller) with the same files.
-ico_node keeps rho1 in weight_file (default $ROS_HOME/amos/<namespace>/rho1.json, ROS_HOME
-defaulting to ~/.ros), so a relaunch goes on from what was learned; weight_file:=none stores
-nothing.
-Ctrl-C stops them all; the hardware bridge turns torque off first.
+(share/<pkg>/config/<pkg>.yaml), then params_file:= (a user's YAML, on top), and the robot: with
+robot:=sim (the default) sim_bridge_node, whose clock the controller takes when use_sim_time is
+true (the default); with robot:=hardware hardware_bridge_node on the servo bus at port:= and
+baud_rate:=, the controller on the wall clock (use_sim_time is then false whatever it is set to)
+and no simulator in any process; the robot stays limp until its ~/torque_on service is called.
+With composed:=true the three controller nodes run in one process (amos_bringup's
+amos_controller) with the same files.
+
+Every node of the graph takes its clock from ``<namespace>/clock`` (``/clock`` remapped), so
+graphs launched in different namespaces on one ROS domain run side by side without taking each
+other's time. ico_node keeps rho1 in weight_file (default $ROS_HOME/amos/<namespace>/rho1.json,
+ROS_HOME defaulting to ~/.ros), so a relaunch goes on from what was learned; weight_file:=none
+stores nothing. respawn:=true starts a node again when it dies (ico_node then restores its
+weight); rviz:=true starts rviz2 with amos_bringup's config where rviz2 is installed. Ctrl-C
+stops them all; the hardware bridge turns torque off first.
 """
 
-from launch import LaunchContext, LaunchDescription, Substitution
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition, UnlessCondition
-from launch.substitutions import (
-    EnvironmentVariable,
-    EqualsSubstitution,
-    LaunchConfiguration,
-    PathJoinSubstitution,
-    PythonExpression,
-)
+import os
+import shutil
+
+from launch import LaunchContext, LaunchDescription
+from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 #: (package, executable) of the controller, in the order of the data flow.
@@ -39,146 +40,111 @@ BRIDGE = ("amos_sim_bridge", "sim_bridge_node")
 HARDWARE_BRIDGE = ("amos_hardware", "hardware_bridge_node")
 #: The three controller nodes in one process (composed:=true).
 COMPOSED = ("amos_bringup", "amos_controller")
-
-
 #: What weight_file:= takes for "store nothing" (ros2 launch refuses an empty value).
 NO_WEIGHT_FILE = "none"
+#: Seconds before a node that died is started again (respawn:=true).
+RESPAWN_DELAY_S = 1.0
+LOG_LEVELS = ["debug", "info", "warn", "error", "fatal"]
+
+_CHOICES = {"choices": ["true", "false"]}
+ARGUMENTS = (
+    ("robot", "sim", "sim: the PyBullet AMOS; hardware: the servo bus (hardware_bridge_node)",
+     {"choices": ["sim", "hardware"]}),
+    ("port", "/dev/ttyUSB0", "robot:=hardware: the servo bus", {}),
+    ("baud_rate", "1000000", "robot:=hardware: the bus rate", {}),
+    ("mode", "realtime", "realtime: 14 Hz on the wall clock; lockstep: as fast as the graph "
+     "answers", {"choices": ["realtime", "lockstep"]}),
+    ("namespace", "amos", "namespace of the whole graph (nested: fleet/robot1)", {}),
+    ("predator", "true", "run the predator scenario", _CHOICES),
+    ("use_sim_time", "true", "the controller nodes run on the simulation's clock", _CHOICES),
+    ("composed", "false", "the three controller nodes in one process (amos_controller)",
+     _CHOICES),
+    ("weight_file", "", "where ico_node keeps rho1 across bring-ups (default "
+     f"$ROS_HOME/amos/<namespace>/rho1.json); {NO_WEIGHT_FILE}: not stored", {}),
+    ("params_file", "", "a YAML of parameters applied on top of the packages' params files",
+     {}),
+    ("log_level", "info", "log level of every node", {"choices": LOG_LEVELS}),
+    ("respawn", "false", "start a node again when it dies", _CHOICES),
+    ("rviz", "false", "start rviz2 with amos_bringup's config (where rviz2 is installed)",
+     _CHOICES),
+)  # fmt: skip
 
 
-class WeightFile(Substitution):
-    """The weight_file launch argument as ico_node's parameter: ``none`` becomes empty."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self._argument = LaunchConfiguration("weight_file")
-
-    def perform(self, context: LaunchContext) -> str:
-        value = self._argument.perform(context)
-        return "" if value == NO_WEIGHT_FILE else value
+def default_weight_file(namespace: str) -> str:
+    """$ROS_HOME/amos/<namespace>/rho1.json, as amos_learning.weight_store places it (the
+    launch file runs in ros2 launch's process, so it computes the path the same way here)."""
+    home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    return os.path.join(home, "amos", *[p for p in namespace.split("/") if p], "rho1.json")
 
 
-def _params_file(package: str) -> PathJoinSubstitution:
-    return PathJoinSubstitution([FindPackageShare(package), "config", f"{package}.yaml"])
+def _graph(context: LaunchContext) -> list:
+    value = {name: LaunchConfiguration(name).perform(context) for name, *_ in ARGUMENTS}
+    namespace = value["namespace"]
+    hardware = value["robot"] == "hardware"
+    weight_file = value["weight_file"] or default_weight_file(namespace)
+    controller = {
+        # On hardware there is no simulation clock: the controller runs on the wall clock.
+        "use_sim_time": value["use_sim_time"] == "true" and not hardware,
+        "weight_file": "" if weight_file == NO_WEIGHT_FILE else weight_file,
+    }
+
+    def node(package: str, executable: str, parameters: dict, files: tuple = ()) -> Node:
+        package_files = [
+            os.path.join(FindPackageShare(p).perform(context), "config", f"{p}.yaml")
+            for p in files or (package,)
+        ]
+        user_file = [value["params_file"]] if value["params_file"] else []
+        return Node(
+            package=package,
+            executable=executable,
+            namespace=namespace,
+            parameters=[*package_files, *user_file, parameters],
+            remappings=[("/clock", "clock")],  # the graph's own clock: <namespace>/clock
+            ros_arguments=["--log-level", value["log_level"]],
+            respawn=value["respawn"] == "true",
+            respawn_delay=RESPAWN_DELAY_S,
+            output="screen",
+            emulate_tty=True,
+        )
+
+    if value["composed"] == "true":
+        packages = tuple(package for package, _ in CONTROLLER)
+        nodes = [node(*COMPOSED, controller, packages)]
+    else:
+        clock_only = {"use_sim_time": controller["use_sim_time"]}
+        nodes = [
+            node(package, executable, controller if executable == "ico_node" else clock_only)
+            for package, executable in CONTROLLER
+        ]
+    if hardware:
+        robot = {"port": value["port"], "baud_rate": int(value["baud_rate"])}
+        nodes.append(node(*HARDWARE_BRIDGE, robot))
+    else:
+        simulation = {"mode": value["mode"], "scenario.enabled": value["predator"] == "true"}
+        nodes.append(node(*BRIDGE, simulation))
+    if value["rviz"] == "true":
+        nodes.append(_rviz(context, namespace, controller["use_sim_time"]))
+    return nodes
 
 
-def _node(
-    package: str, executable: str, parameters: dict, files: tuple[str, ...] = (), **options
-) -> Node:
+def _rviz(context: LaunchContext, namespace: str, use_sim_time: bool):
+    if shutil.which("rviz2") is None:
+        return LogInfo(msg="rviz:=true, but rviz2 is not installed here: starting without it")
+    config = os.path.join(FindPackageShare("amos_bringup").perform(context), "rviz", "amos.rviz")
     return Node(
-        package=package,
-        executable=executable,
-        namespace=LaunchConfiguration("namespace"),
-        parameters=[*(_params_file(p) for p in files or (package,)), parameters],
+        package="rviz2",
+        executable="rviz2",
+        namespace=namespace,
+        arguments=["-d", config],
+        parameters=[{"use_sim_time": use_sim_time}],
+        remappings=[("/clock", "clock")],
         output="screen",
-        emulate_tty=True,
-        **options,
     )
 
 
 def generate_launch_description() -> LaunchDescription:
     arguments = [
-        DeclareLaunchArgument(
-            "robot",
-            default_value="sim",
-            choices=["sim", "hardware"],
-            description="sim: the PyBullet AMOS; hardware: the servo bus (hardware_bridge_node)",
-        ),
-        DeclareLaunchArgument(
-            "port", default_value="/dev/ttyUSB0", description="robot:=hardware: the servo bus"
-        ),
-        DeclareLaunchArgument(
-            "baud_rate", default_value="1000000", description="robot:=hardware: the bus rate"
-        ),
-        DeclareLaunchArgument(
-            "mode",
-            default_value="realtime",
-            choices=["realtime", "lockstep"],
-            description="realtime: 14 Hz on the wall clock; lockstep: as fast as the graph answers",
-        ),
-        DeclareLaunchArgument(
-            "namespace", default_value="amos", description="namespace of the whole graph"
-        ),
-        DeclareLaunchArgument(
-            "predator",
-            default_value="true",
-            choices=["true", "false"],
-            description="run the predator scenario",
-        ),
-        DeclareLaunchArgument(
-            "use_sim_time",
-            default_value="true",
-            choices=["true", "false"],
-            description="the controller nodes run on the simulation's /clock",
-        ),
-        DeclareLaunchArgument(
-            "weight_file",
-            default_value=PathJoinSubstitution(
-                [
-                    EnvironmentVariable(
-                        "ROS_HOME",
-                        default_value=PathJoinSubstitution([EnvironmentVariable("HOME"), ".ros"]),
-                    ),
-                    "amos",
-                    LaunchConfiguration("namespace"),
-                    "rho1.json",
-                ]
-            ),
-            description="where ico_node keeps rho1 across bring-ups "
-            f"($ROS_HOME/amos/<namespace>/rho1.json); {NO_WEIGHT_FILE}: not stored",
-        ),
-        DeclareLaunchArgument(
-            "composed",
-            default_value="false",
-            choices=["true", "false"],
-            description="the three controller nodes in one process (amos_controller)",
-        ),
+        DeclareLaunchArgument(name, default_value=default, description=text, **extra)
+        for name, default, text, extra in ARGUMENTS
     ]
-    hardware = EqualsSubstitution(LaunchConfiguration("robot"), "hardware")
-    # On hardware there is no /clock: the controller runs on the wall clock.
-    sim_time = {
-        "use_sim_time": PythonExpression(
-            [
-                "'",
-                LaunchConfiguration("use_sim_time"),
-                "' == 'true' and '",
-                LaunchConfiguration("robot"),
-                "' != 'hardware'",
-            ]
-        )
-    }
-    composed = LaunchConfiguration("composed")
-    weight = {"weight_file": ParameterValue(WeightFile(), value_type=str)}
-    nodes = [
-        _node(
-            package,
-            executable,
-            {**sim_time, **(weight if executable == "ico_node" else {})},
-            condition=UnlessCondition(composed),
-        )
-        for package, executable in CONTROLLER
-    ]
-    packages = tuple(package for package, _ in CONTROLLER)
-    nodes.append(
-        _node(*COMPOSED, {**sim_time, **weight}, packages, condition=IfCondition(composed))
-    )
-    nodes.append(
-        _node(
-            *BRIDGE,
-            {
-                "mode": LaunchConfiguration("mode"),
-                "scenario.enabled": LaunchConfiguration("predator"),
-            },
-            condition=UnlessCondition(hardware),
-        )
-    )
-    nodes.append(
-        _node(
-            *HARDWARE_BRIDGE,
-            {
-                "port": LaunchConfiguration("port"),
-                "baud_rate": ParameterValue(LaunchConfiguration("baud_rate"), value_type=int),
-            },
-            condition=IfCondition(hardware),
-        )
-    )
-    return LaunchDescription([*arguments, *nodes])
+    return LaunchDescription([*arguments, OpaqueFunction(function=_graph)])
