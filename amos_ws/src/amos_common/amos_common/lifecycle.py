@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import faulthandler
 import os
 import signal
@@ -13,6 +14,8 @@ from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+from amos_common.tick_clock import shared_tick_clock
 
 #: Environment variable that picks the executor of every AMOS process: ``events`` (rclpy's
 #: EventsExecutor, the default: it dispatches from C++ and costs a fraction of the waitset
@@ -120,7 +123,8 @@ def run_node(node_factory: Callable[[], Node], args: list[str] | None = None) ->
 
 def run_nodes(node_factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
     """:func:`run_node` for several nodes in one process, spun by one executor (a composed
-    deployment): built in order, torn down in reverse order; the ROS arguments apply to each."""
+    deployment): built in order, torn down in reverse order; the ROS arguments apply to each.
+    Several nodes share one /clock subscription (amos_common.tick_clock.shared_tick_clock)."""
     try:
         kind = executor_kind()
     except ValueError as error:
@@ -131,9 +135,18 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: list[str] | No
         nodes: list[Node] = []
         executor = None
         exit_code = 0
+        shared_clock = (
+            shared_tick_clock(rclpy.get_default_context())
+            if len(node_factories) > 1
+            else contextlib.nullcontext()
+        )
         try:
-            for factory in node_factories:
-                nodes.append(factory())
+            with shared_clock as clock:
+                for factory in node_factories:
+                    nodes.append(factory())
+                if clock is not None:  # one /clock subscription for them all
+                    for node in nodes:
+                        clock.drive(node)
             executor = make_executor(kind=kind)
             for node in nodes:
                 executor.add_node(node)

@@ -17,7 +17,7 @@ from amos_common.names import DEFAULT_NAMESPACE, V_LIMIT, WARN_THROTTLE_S, NodeN
 from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_common.tick_clock import TickClock
+from amos_common.tick_clock import tick_clock
 from amos_common.validation import checked_value
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -82,7 +82,7 @@ class CpgNode(Node):
         self._apply(self.params.values)
         # Created before the input subscriptions: a waitset executor that finds a tick's /clock
         # and its v ready together takes the clock first.
-        self._tick_clock = TickClock(self)
+        self._tick_clock = tick_clock(self)
         self._pub = self.create_publisher(JointState, Topics.JOINT_COMMANDS, TICK_QOS)
         self.create_subscription(Float32, Topics.V, self._on_v, TICK_QOS)
         for side, topic in zip(_OBSTACLE_SIDES, (Topics.OBSTACLE_LEFT, Topics.OBSTACLE_RIGHT)):

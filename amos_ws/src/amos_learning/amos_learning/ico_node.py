@@ -23,7 +23,7 @@ from amos_common.loggers import input_loggers
 from amos_common.names import DEFAULT_NAMESPACE, WARN_THROTTLE_S, NodeNames, Topics
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
-from amos_common.tick_clock import TickClock
+from amos_common.tick_clock import tick_clock
 from amos_common.ticks import TickJoiner
 from amos_common.validation import checked_value
 from rclpy.node import Node
@@ -155,7 +155,7 @@ class IcoNode(Node):
         self._input_loggers = input_loggers(self, self._held)
         self._joiner = TickJoiner(("cs", "us"))
         # Before the input subscriptions (a waitset executor then takes a tick's clock first).
-        self._tick_clock = TickClock(self)
+        self._tick_clock = tick_clock(self)
         self._rho1_pub = self.create_publisher(Float32, Topics.RHO1, LATCHED_QOS)
         self._v_pub = self.create_publisher(Float32, Topics.V, TICK_QOS)
         self.create_subscription(Float32, Topics.CS, lambda m: self._on_input("cs", m), TICK_QOS)
