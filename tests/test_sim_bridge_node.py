@@ -295,3 +295,49 @@ def test_lockstep_steps_only_on_the_command_stamped_with_the_current_tick(graph)
     publisher.publish(command(0.2, clock.stamp))
     graph.spin_until(lambda: bridge.sim.tick == 2, 30)
     assert bridge.sim.joint_command()[tr1] == 0.2
+
+
+def test_odometry_twist_is_in_base_link_while_the_robot_turns(graph) -> None:
+    """nav_msgs/Odometry carries its twist in child_frame_id (base_link): for a turning robot
+    the twist, carried back into odom by the heading, must retrace the path of the poses."""
+    from amos_cpg.motor import LocomotionController
+    from amos_sim_bridge.geometry import yaw_of
+
+    start_bridge(graph)
+    probe = graph.probe()
+    odom = probe.record(Topics.ODOM, Odometry)
+    controller = LocomotionController(pattern="turn_left")
+
+    def turning(_tick: int) -> JointState:
+        return JointState(name=list(JOINT_NAMES), position=list(controller.step(1.0, None)))
+
+    Commander(probe, turning)
+    graph.spin_until(lambda: len(odom) >= 14 * 12, timeout_s=180)
+    yaw = np.unwrap([yaw_of(_quaternion(m)) for m in odom])
+    assert yaw[-1] - yaw[0] > math.radians(60), "the robot did not turn"
+    dt = 1.0 / RATE_HZ
+    position = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for m in odom])
+    body = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y] for m in odom])
+    # The body-frame velocities carried back into odom by each tick's heading, and integrated
+    # (trapezoids): they must retrace the path the poses took. Read as odom-frame velocities
+    # instead, they would point up to 60 degrees off by the end.
+    world = np.stack(
+        [
+            np.cos(yaw) * body[:, 0] - np.sin(yaw) * body[:, 1],
+            np.sin(yaw) * body[:, 0] + np.cos(yaw) * body[:, 1],
+        ],
+        axis=1,
+    )
+    travelled = np.sum((world[1:] + world[:-1]) / 2.0, axis=0) * dt
+    displacement = position[-1] - position[0]
+    # Measured here: 0.25 m of the poses' 0.31 m (sampling one instant per tick of a swaying
+    # gait falls short), against 0.003 m with the twist left in odom: 0.1 m tells them apart.
+    assert travelled == pytest.approx(displacement, abs=0.1)
+    turned = float(np.sum([m.twist.twist.angular.z for m in odom][1:]) * dt)
+    # The yaw rate is the same in both frames (planar turning): measured 8.1 of 9.3 rad.
+    assert turned == pytest.approx(yaw[-1] - yaw[0], rel=0.2)
+
+
+def _quaternion(message: Odometry) -> tuple[float, float, float, float]:
+    o = message.pose.pose.orientation
+    return (o.x, o.y, o.z, o.w)

@@ -155,3 +155,13 @@ def odometry_transform(position: Sequence[float], orientation: Sequence[float]) 
     x, y, z = (float(v) for v in position)
     qx, qy, qz, qw = (float(v) for v in orientation)
     return Transform(Frames.ODOM, Frames.BASE, (x, y, z), (qx, qy, qz, qw))
+
+
+def twist_in_child_frame(
+    rotation: Sequence[float], linear: Sequence[float], angular: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A twist measured in the parent frame (world velocities), expressed in the child frame
+    whose orientation in the parent is ``rotation`` (xyzw): what nav_msgs/Odometry carries,
+    its twist being "in the coordinate frame given by the child_frame_id"."""
+    to_child = rotation_matrix(rotation).T
+    return to_child @ np.asarray(linear, dtype=float), to_child @ np.asarray(angular, dtype=float)

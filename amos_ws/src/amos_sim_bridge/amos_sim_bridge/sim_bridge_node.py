@@ -49,7 +49,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
-from amos_sim_bridge.frames import odometry_transform
+from amos_sim_bridge.frames import odometry_transform, twist_in_child_frame
 from amos_sim_bridge.robot_model import SPRING_JOINT_NAMES
 from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 from amos_sim_bridge.world import DEFAULT_WORLD, WORLDS
@@ -361,7 +361,8 @@ class SimBridgeNode(Node):
         self._joint_pub.publish(joints)
 
         xyz, quat = self.sim.body_pose()
-        linear, angular = self.sim.body_twist()
+        # nav_msgs/Odometry's twist is in child_frame_id (base_link), not in odom.
+        linear, angular = twist_in_child_frame(quat, *self.sim.body_twist())
         odom = Odometry()
         odom.header.stamp = stamp
         odom.header.frame_id = Frames.ODOM

@@ -12,6 +12,7 @@ from amos_sim_bridge.frames import (
     quaternion_from_rpy,
     quaternion_multiply,
     rotate,
+    twist_in_child_frame,
 )
 from amos_sim_bridge.pybullet_io import captured_c_output
 from amos_sim_bridge.robot_model import (
@@ -110,3 +111,12 @@ def test_unknown_joint_types_are_refused() -> None:
     )
     with pytest.raises(ValueError, match="planar"):
         RobotFrames.from_urdf(urdf)
+
+
+def test_a_twist_is_expressed_in_the_child_frame() -> None:
+    """Hand-worked: a robot yawed 90° left that moves along world +y moves forward (+x) in its
+    own frame; its yaw rate is the same in both frames (the axis is z)."""
+    half = np.sqrt(0.5)
+    linear, angular = twist_in_child_frame((0.0, 0.0, half, half), (0.0, 0.2, 0.0), (0, 0, 0.5))
+    assert linear == pytest.approx([0.2, 0.0, 0.0], abs=1e-12)
+    assert angular == pytest.approx([0.0, 0.0, 0.5], abs=1e-12)
