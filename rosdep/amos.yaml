@@ -2,13 +2,6 @@
 # in requirements.txt. Add this file to rosdep's sources once:
 #   echo "yaml file://$PWD/rosdep/amos.yaml" | sudo tee /etc/ros/rosdep/sources.list.d/50-amos.list
 #   rosdep update
-python3-rosbags-pip:
-  debian:
-    pip:
-      packages: [rosbags]
-  ubuntu:
-    pip:
-      packages: [rosbags]
 python3-imageio-ffmpeg-pip:
   debian:
     pip:

@@ -30,10 +30,10 @@ ROSDISTRO_KEYS = {
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "serial": "python3-serial",
+    "rosbags": "python3-rosbags-pip",
 }
 #: Keys this repository defines (rosdep/amos.yaml), for libraries rosdistro has no key for.
 OWN_KEYS = {
-    "rosbags": "python3-rosbags-pip",
     "imageio_ffmpeg": "python3-imageio-ffmpeg-pip",
     "distributed": "python3-distributed-pip",
     "dynamixel_sdk": "python3-dynamixel-sdk-pip",
