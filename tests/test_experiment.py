@@ -39,6 +39,32 @@ def test_whole_graph_in_one_process_learns_within_three_attacks(tmp_path: Path) 
     assert json.loads((tmp_path / "metrics.json").read_text()) == result.metrics
     assert_bag_holds_every_topic(tmp_path / "bag", result)
     assert_video_shows_the_run(tmp_path)
+    assert_frames_place_the_robot_on_the_ground_along_its_path(tmp_path)
+
+
+def assert_frames_place_the_robot_on_the_ground_along_its_path(run_dir: Path) -> None:
+    """The TF a viewer reads from the bag, chained from odom: base_link where sim/odom says it
+    is, every frame within the robot's reach of it, the lowest frame (a foot's) a few cm above
+    the ground all along, and the drawn figure written."""
+    from amos_experiment import frames_figure
+    from amos_experiment.video import frame_states
+
+    frames = frames_figure.read_frames(run_dir)
+    states = {round(s.t, 6): s for s in frame_states(run_dir)}
+    checked = 0
+    for t, state in states.items():
+        where = frames_figure.positions_in(frames.at(t))
+        assert where["base_link"] == pytest.approx(state.position, abs=1e-6), t
+        robot = {name: p for name, p in where.items() if name != "odom"}
+        spread = [np.linalg.norm((p - where["base_link"])[:2]) for p in robot.values()]
+        assert max(spread) < 0.5, t  # AMOS is about 0.6 m long, tail included
+        # Measured 0.060-0.065 m over the default run: a foot's frame sits above its contact
+        # point; a chain that lost a transform lands far off (or at the origin).
+        assert 0.04 < min(p[2] for p in robot.values()) < 0.08, t
+        checked += 1
+    assert checked >= 10
+    out = frames_figure.draw(frames, [frames.times[0], frames.times[-1]], run_dir / "frames.png")
+    assert out.stat().st_size > 10_000
 
 
 def test_a_stop_signal_mid_run_stops_it_between_spins_and_keeps_what_was_recorded(
