@@ -113,3 +113,24 @@ def test_a_stop_signal_turns_torque_off_on_every_servo_and_exits_0(
     assert bridge.stop(signum) == 0, bridge.output()
     assert _torque(bus) == [0] * 20
     assert "torque off on every servo" in bridge.output()
+
+
+def test_ctrl_c_through_the_real_ros2_run_turns_torque_off_and_the_node_exits_0(
+    emulated_bus, tmp_path
+) -> None:
+    """The real ``ros2 run`` passes no signal on: a terminal's Ctrl-C reaches its whole process
+    group, the node included, and that is how it stops."""
+    bus, link = emulated_bus
+    env = ros2_env()
+    namespace = unique_namespace("amos_hw")
+    command = ["ros2", "run", "amos_hardware", "hardware_bridge_node", "--ros-args"]
+    command += ["-r", f"__ns:={namespace}", "-p", f"port:={link.link}"]
+    command += ["-p", "torque_on_start:=true"]
+    with background(command, env, tmp_path / "run.log") as run:
+        _wait(lambda: _torque(bus) == [1] * 20 or run.process.poll() is not None, "torque on")
+        assert run.process.poll() is None, run.output()
+        run.signal(signal.SIGINT, group=True)  # Ctrl-C in the terminal
+        assert run.wait(30) == 0, run.output()[-3000:]
+    assert wait_until_gone(f"__ns:={namespace}") == []
+    assert _torque(bus) == [0] * 20
+    assert "torque off on every servo" in run.output()
