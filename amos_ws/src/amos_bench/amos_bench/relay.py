@@ -20,6 +20,8 @@ from std_msgs.msg import Float32
 
 
 class Relay(Node):
+    """Publishes on ``out_topic`` each message it receives on ``in_topic``, untouched."""
+
     def __init__(self, in_topic: str, out_topic: str) -> None:
         super().__init__(f"bench_relay_{uuid.uuid4().hex[:6]}", start_parameter_services=False)
         publisher = self.create_publisher(Float32, out_topic, TICK_QOS)

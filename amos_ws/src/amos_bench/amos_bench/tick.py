@@ -40,6 +40,9 @@ WARMUP_S = 2.0
 
 
 class TickProbe(Node):
+    """Notes, for each ``sensors/aw`` of the bridge, when it was sent (its source timestamp)
+    and when it arrived here: the bridge's tick times and their delivery."""
+
     def __init__(self, context: Context, namespace: str) -> None:
         super().__init__(
             f"bench_tick_probe_{uuid.uuid4().hex[:6]}",

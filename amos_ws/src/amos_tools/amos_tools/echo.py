@@ -117,6 +117,9 @@ def to_csv(message: Any) -> str:
 
 
 class EchoNode(Node):
+    """Subscribes ``topic`` once a publisher offers it (with the publisher's QoS) and prints
+    each message as ``ros2 topic echo`` does: YAML, or one CSV line with ``csv``."""
+
     def __init__(
         self, topic: str, once: bool, csv: bool, truncate: int | None = TRUNCATE_LENGTH
     ) -> None:
