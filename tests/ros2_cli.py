@@ -183,3 +183,29 @@ def wait_until_gone(marker: str, timeout_s: float = 30.0) -> list[int]:
     while processes_with(marker) and time.monotonic() < deadline:
         time.sleep(0.1)
     return processes_with(marker)
+
+
+def latched_rho1(env: dict[str, str], namespace: str) -> float:
+    """The graph's latched rho1 as ``ros2 topic echo --once`` prints it (a float32: 0.35 reads
+    0.3499999940395355). The type is given, as a user would in a script: a fresh --no-daemon CLI
+    may not have discovered the publisher's type yet, and then gives up instead of waiting."""
+    echo = ros2(
+        env,
+        "topic",
+        "echo",
+        "--once",
+        "--no-daemon",
+        f"/{namespace.lstrip('/')}/learning/rho1",
+        "std_msgs/msg/Float32",
+        retries=5,
+    )
+    assert echo.returncode == 0 and echo.stdout.endswith("\n---\n"), echo.stdout + echo.stderr
+    return float(echo.stdout.split("data:")[-1].split()[0])
+
+
+def wait_until(predicate: Callable[[], object], what: str, timeout_s: float = 120.0) -> None:
+    """Poll ``predicate`` (a process, a file) until it holds; AssertionError naming ``what``."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"no {what} within {timeout_s} s"
+        time.sleep(0.1)

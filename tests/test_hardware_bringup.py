@@ -9,14 +9,13 @@ The CLI comes from a sourced ROS 2 Jazzy or from $AMOS_ROS2_TOOLS (tests/ros2_cl
 from __future__ import annotations
 
 import signal
-import time
 
 import pytest
 from amos_hardware.bus_emulator import EmulatorLink, FirstOrderPhysics
 from amos_hardware.control_table import TORQUE_ENABLE
 from amos_hardware.emulator import BusEmulator
 from amos_testing import NodeProcess, unique_namespace
-from ros2_cli import background, processes_with, ros2, ros2_env, wait_until_gone
+from ros2_cli import background, processes_with, ros2, ros2_env, wait_until, wait_until_gone
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -37,13 +36,6 @@ def _torque(bus: BusEmulator) -> list[int]:
     return [bus.servo(i).get(TORQUE_ENABLE) for i in IDS]
 
 
-def _wait(predicate, what: str, timeout_s: float = 60.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"no {what} within {timeout_s} s"
-        time.sleep(0.05)
-
-
 def test_launch_robot_hardware_is_armed_by_the_cli_and_ctrl_c_turns_torque_off(
     emulated_bus, tmp_path
 ) -> None:
@@ -53,7 +45,7 @@ def test_launch_robot_hardware_is_armed_by_the_cli_and_ctrl_c_turns_torque_off(
     command = ["ros2", "launch", "amos_bringup", "amos.launch.py", "robot:=hardware"]
     command += [f"port:={link.link}", f"namespace:={namespace[1:]}", "composed:=true"]
     with background(command, env, tmp_path / "launch.log") as launch:
-        _wait(lambda: len(processes_with(f"__ns:={namespace}")) >= 2, "two node processes")
+        wait_until(lambda: len(processes_with(f"__ns:={namespace}")) >= 2, "two node processes")
         # No simulator anywhere in the graph: the bridge and the composed controller only.
         for pid in processes_with(f"__ns:={namespace}"):
             maps = open(f"/proc/{pid}/maps").read()
@@ -108,7 +100,7 @@ def test_a_stop_signal_turns_torque_off_on_every_servo_and_exits_0(
         "torque_on_start:=true",
         log_dir=tmp_path,
     )
-    _wait(lambda: _torque(bus) == [1] * 20 or bridge.process.poll() is not None, "torque on")
+    wait_until(lambda: _torque(bus) == [1] * 20 or bridge.process.poll() is not None, "torque on")
     assert bridge.process.poll() is None, bridge.output()
     assert bridge.stop(signum) == 0, bridge.output()
     assert _torque(bus) == [0] * 20
@@ -127,7 +119,7 @@ def test_ctrl_c_through_the_real_ros2_run_turns_torque_off_and_the_node_exits_0(
     command += ["-r", f"__ns:={namespace}", "-p", f"port:={link.link}"]
     command += ["-p", "torque_on_start:=true"]
     with background(command, env, tmp_path / "run.log") as run:
-        _wait(lambda: _torque(bus) == [1] * 20 or run.process.poll() is not None, "torque on")
+        wait_until(lambda: _torque(bus) == [1] * 20 or run.process.poll() is not None, "torque on")
         assert run.process.poll() is None, run.output()
         run.signal(signal.SIGINT, group=True)  # Ctrl-C in the terminal
         assert run.wait(30) == 0, run.output()[-3000:]

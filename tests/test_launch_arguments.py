@@ -10,24 +10,24 @@ from __future__ import annotations
 
 import os
 import signal
-import time
 import uuid
 
 import pytest
 from amos_learning.weight_store import WeightStore, default_weight_file
-from ros2_cli import background, processes_with, ros2, ros2_env, wait_until_gone
+from ros2_cli import (
+    background,
+    latched_rho1,
+    processes_with,
+    ros2,
+    ros2_env,
+    wait_until,
+    wait_until_gone,
+)
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 #: What the lockstep bridge logs when a command does not answer its tick (docs/interfaces.md).
 STRAY_COMMAND = "dropped at t ="
-
-
-def _wait(predicate, what: str, timeout_s: float = 120.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"no {what} within {timeout_s} s"
-        time.sleep(0.1)
 
 
 def _namespace(prefix: str) -> str:
@@ -43,21 +43,6 @@ def _launch(namespace: str, *arguments: str) -> list[str]:
 def _stored(env, namespace: str) -> float:
     path = default_weight_file(namespace, env)
     return (WeightStore(path).load().rho1 or 0.0) if path.exists() else 0.0
-
-
-def _rho1(env, namespace: str) -> float:
-    echo = ros2(
-        env,
-        "topic",
-        "echo",
-        "--once",
-        "--no-daemon",
-        f"/{namespace}/learning/rho1",
-        "std_msgs/msg/Float32",
-        retries=5,
-    )
-    assert echo.returncode == 0 and echo.stdout.endswith("\n---\n"), echo.stdout + echo.stderr
-    return float(echo.stdout.split("data:")[-1].split()[0])
 
 
 def _stop(launch, namespace: str) -> str:
@@ -83,8 +68,8 @@ def test_two_graphs_in_two_namespaces_of_one_domain_run_side_by_side(env, tmp_pa
         background(first, env, tmp_path / "first.log") as one,
         background(second, env, tmp_path / "second.log") as two,
     ):
-        _wait(lambda: _stored(env, learner) >= 0.35, "learning in the first graph")
-        assert _rho1(env, bystander) == 0.0
+        wait_until(lambda: _stored(env, learner) >= 0.35, "learning in the first graph")
+        assert latched_rho1(env, bystander) == 0.0
         outputs = (_stop(one, learner), _stop(two, bystander))
     assert _stored(env, bystander) == 0.0
     for output in outputs:
@@ -134,12 +119,12 @@ def test_respawn_starts_a_dead_node_again_and_ico_node_restores_its_weight(env, 
                 if "lib/amos_learning/ico_node" in open(f"/proc/{pid}/cmdline").read()
             ]
 
-        _wait(lambda: len(ico_pids()) == 1, "ico_node")
+        wait_until(lambda: len(ico_pids()) == 1, "ico_node")
         first = ico_pids()[0]
-        assert _rho1(env, namespace) == pytest.approx(0.7)
+        assert latched_rho1(env, namespace) == pytest.approx(0.7)
         os.kill(first, signal.SIGKILL)  # a crash: no chance to store anything
-        _wait(lambda: ico_pids() and ico_pids()[0] != first, "ico_node started again")
-        assert _rho1(env, namespace) == pytest.approx(0.7)
+        wait_until(lambda: ico_pids() and ico_pids()[0] != first, "ico_node started again")
+        assert latched_rho1(env, namespace) == pytest.approx(0.7)
         _stop(launch, namespace)
 
 
@@ -150,7 +135,7 @@ def test_rviz_without_rviz2_installed_says_so_and_starts_the_graph(env, tmp_path
     command = _launch(namespace, "predator:=false", "rviz:=true")
     with background(command, env, tmp_path / "launch.log") as launch:
         launch.wait_for_output("rviz2 is not installed here", timeout_s=60)
-        assert _rho1(env, namespace) == 0.0  # the graph runs
+        assert latched_rho1(env, namespace) == 0.0  # the graph runs
         _stop(launch, namespace)
 
 
@@ -159,7 +144,7 @@ def test_the_defaults_with_the_predator_learn_end_to_end(env, tmp_path) -> None:
     first attack is paired and teaches mu (about 20 s of wall time)."""
     namespace = _namespace("defaults")
     with background(_launch(namespace), env, tmp_path / "launch.log") as launch:
-        _wait(lambda: _stored(env, namespace) >= 0.35, "rho1 learned", timeout_s=180)
-        assert _rho1(env, namespace) == pytest.approx(0.35, abs=1e-6)
+        wait_until(lambda: _stored(env, namespace) >= 0.35, "rho1 learned", timeout_s=180)
+        assert latched_rho1(env, namespace) == pytest.approx(0.35, abs=1e-6)
         output = _stop(launch, namespace)
     assert output.count("process has finished cleanly") == 4, output[-3000:]

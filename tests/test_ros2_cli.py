@@ -17,7 +17,15 @@ from pathlib import Path
 import pytest
 from amos_learning.weight_store import LoadResult, WeightStore
 from amos_testing import ROOT, unique_namespace
-from ros2_cli import Background, background, processes_with, ros2, ros2_env, wait_until_gone
+from ros2_cli import (
+    Background,
+    background,
+    latched_rho1,
+    processes_with,
+    ros2,
+    ros2_env,
+    wait_until_gone,
+)
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -117,22 +125,9 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         for node in NODES:
             assert f"{namespace}/{node}" in listed.stdout, listed.stdout
 
-        # rho1 is latched: a late `echo --once` gets the current value at once. The type is
-        # given, as a user would in a script: a fresh --no-daemon CLI may not have discovered
-        # the publisher's type yet, and then gives up instead of waiting.
-        echo = ros2(
-            env,
-            "topic",
-            "echo",
-            "--once",
-            "--no-daemon",
-            f"{namespace}/learning/rho1",
-            "std_msgs/msg/Float32",
-            retries=5,
-        )
-        assert echo.returncode == 0, echo.stderr
-        # (the CLI may first report "A message was lost": rho1 is republished every tick)
-        assert echo.stdout.endswith("data: 0.0\n---\n"), echo.stdout
+        # rho1 is latched: a late `echo --once` gets the current value at once (the CLI may
+        # first report "A message was lost": rho1 is republished every tick).
+        assert latched_rho1(env, namespace) == 0.0
 
         # v comes once per tick: 14 Hz on the wall clock in realtime mode (rate_hz). The bounds
         # tell the tick rate from half or double it, not a timing figure.

@@ -7,24 +7,16 @@ empty value) stores nothing."""
 from __future__ import annotations
 
 import signal
-import time
 
 import pytest
 from amos_common.names import Topics
 from amos_common.qos import LATCHED_QOS
 from amos_learning.weight_store import LoadResult, WeightStore, default_weight_file
 from amos_testing import NodeProcess, unique_namespace
-from ros2_cli import background, ros2, ros2_env, wait_until_gone
+from ros2_cli import background, latched_rho1, ros2_env, wait_until, wait_until_gone
 from std_msgs.msg import Float32
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
-
-
-def _wait(predicate, what: str, timeout_s: float = 120.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, f"no {what} within {timeout_s} s"
-        time.sleep(0.1)
 
 
 def _stored(path) -> float | None:
@@ -43,30 +35,12 @@ def _launch(env, namespace: str, *arguments: str) -> list[str]:
     ]
 
 
-def _echo_rho1(env, namespace: str) -> float:
-    """The latched rho1 as ``ros2 topic echo --once`` prints it (a float32, so 0.35 reads
-    0.3499999940395355)."""
-    echo = ros2(
-        env,
-        "topic",
-        "echo",
-        "--once",
-        "--no-daemon",
-        f"{namespace}/learning/rho1",
-        "std_msgs/msg/Float32",
-        retries=5,
-    )
-    assert echo.returncode == 0, echo.stderr
-    assert echo.stdout.endswith("\n---\n"), echo.stdout
-    return float(echo.stdout.split("data:")[-1].split()[0])
-
-
 def test_a_relaunch_restores_what_the_launch_before_it_learned(tmp_path) -> None:
     env = {**ros2_env(), "ROS_HOME": str(tmp_path / "ros_home")}
     namespace = unique_namespace("amos_kept")
     stored = default_weight_file(namespace, env)
     with background(_launch(env, namespace), env, tmp_path / "learn.log") as launch:
-        _wait(lambda: (_stored(stored) or 0.0) >= 0.35, f"a learned rho1 in {stored}")
+        wait_until(lambda: (_stored(stored) or 0.0) >= 0.35, f"a learned rho1 in {stored}")
         launch.signal(signal.SIGINT)  # Ctrl-C
         assert launch.wait(60) == 0, launch.output()[-3000:]
     assert wait_until_gone(f"__ns:={namespace}") == []
@@ -75,7 +49,7 @@ def test_a_relaunch_restores_what_the_launch_before_it_learned(tmp_path) -> None
     with background(
         _launch(env, namespace, "predator:=false"), env, tmp_path / "again.log"
     ) as launch:
-        assert _echo_rho1(env, namespace) == pytest.approx(learned, abs=1e-6)
+        assert latched_rho1(env, namespace) == pytest.approx(learned, abs=1e-6)
         launch.signal(signal.SIGINT)
         assert launch.wait(60) == 0, launch.output()[-3000:]
     assert _stored(stored) == learned
@@ -87,7 +61,7 @@ def test_weight_file_none_stores_nothing(tmp_path) -> None:
     WeightStore(default_weight_file(namespace, env)).save(0.7)  # would be restored if read
     command = _launch(env, namespace, "predator:=false", "weight_file:=none")
     with background(command, env, tmp_path / "launch.log") as launch:
-        assert _echo_rho1(env, namespace) == 0.0
+        assert latched_rho1(env, namespace) == 0.0
         launch.signal(signal.SIGINT)
         assert launch.wait(60) == 0, launch.output()[-3000:]
 
