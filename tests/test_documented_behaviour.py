@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 from ament_index_python.packages import get_package_share_directory
-from amos_common.names import Topics
+from amos_common.names import NodeNames, Topics
 from amos_learning.ico_node import IcoNode
 from amos_testing import ROOT, ico_outputs, query, send_tick
 from amos_tools import paramdoc
@@ -32,12 +32,17 @@ def _same(value: object, default: object) -> bool:
 
 @pytest.mark.parametrize("entry", paramdoc.nodes(), ids=lambda entry: entry.executable)
 def test_each_node_starts_with_its_installed_params_file_at_the_documented_defaults(
-    graph, node_processes, entry
+    graph, node_processes, entry, tmp_path
 ) -> None:
     """`ros2 run PKG EXE --ros-args --params-file share/PKG/config/PKG.yaml` (as run_nodes.sh
-    starts them): nothing refused, and every parameter reads back as docs/parameters.md says."""
+    starts them): nothing refused, and every parameter reads back as docs/parameters.md says.
+    The hardware bridge's port is the one exception: a test never opens a serial device that
+    may be a real robot's, so it gets a path where nothing is."""
     params_file = Path(get_package_share_directory(entry.package)) / "config"
     params_file /= f"{entry.package}.yaml"
+    no_robot = []
+    if entry.executable == NodeNames.HARDWARE_BRIDGE:
+        no_robot = ["-p", f"port:={tmp_path / 'no_bus_here'}"]
     process = node_processes(
         entry.package,
         entry.executable,
@@ -45,6 +50,7 @@ def test_each_node_starts_with_its_installed_params_file_at_the_documented_defau
         f"__ns:={graph.namespace}",
         "--params-file",
         str(params_file),
+        *no_robot,
     )
     probe = graph.probe()
     client = probe.create_client(
@@ -56,7 +62,7 @@ def test_each_node_starts_with_its_installed_params_file_at_the_documented_defau
     wrong = {
         spec.name: value
         for spec, value in zip(entry.specs, values)
-        if not _same(value, spec.default)
+        if not _same(value, spec.default) and not (no_robot and spec.name == "port")
     }
     assert not wrong, f"{entry.executable} does not start at its documented defaults: {wrong}"
     output = process.output()

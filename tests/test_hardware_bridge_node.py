@@ -35,9 +35,11 @@ COUNTS_0_3_RAD = 196
 class Rig:
     """The emulated bus, the bridge node, a probe recording its topics, and service clients."""
 
-    def __init__(self, graph, tmp_path, **parameters) -> None:
+    def __init__(self, graph, tmp_path, prepare=None, **parameters) -> None:
         self.graph = graph
         self.bus = BusEmulator(IDS, sensor_board_id=100)
+        if prepare is not None:
+            prepare(self.bus)  # before the bridge opens the bus
         self.link = EmulatorLink(tmp_path / "bus", self.bus).start()
         self.physics = FirstOrderPhysics(self.bus).start()
         parameters.setdefault("arm_duration_s", 0.5)
@@ -140,6 +142,7 @@ def test_torque_on_starts_at_the_present_posture_and_ramps_to_standing_without_a
         rig.bus.servo(dxl_id).set_present_position(2048 + COUNTS_0_3_RAD)
     rig.wait_for(lambda: abs(rig.joints[-1].position[0] - 0.3) < 2e-3, "the bent posture")
     goals: list[int] = []
+    ticks_before = len(rig.joints)
     answer = rig.call("torque_on")
     assert answer.success, answer.message
     assert all(rig.torque(i) == 1 for i in IDS)
@@ -151,9 +154,13 @@ def test_torque_on_starts_at_the_present_posture_and_ramps_to_standing_without_a
     assert goals[0] == 2048 + COUNTS_0_3_RAD  # goal = present: no jump at torque on
     assert goals[-1] == 2048
     steps = np.abs(np.diff(goals))
-    # 0.3 rad over 0.5 s with a smooth ramp: at most 1.5 * 196 counts * (1/14 s / 0.5 s) = 42
-    # counts a tick (slope 1.5 of 3s^2 - 2s^3), never the whole 196 at once.
-    assert steps.max() <= 43, goals
+    # 0.3 rad over 0.5 s with a smooth ramp (slope at most 1.5 of 3s^2 - 2s^3): a step is at
+    # most 1.5 * 196 counts * (time since the last write / 0.5 s), 42 counts for a tick on time
+    # (1/14 s); the ticks' own stamps say how long the longest gap of this run was.
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in rig.joints]
+    longest_gap = max(np.diff(stamps[ticks_before:]))
+    assert steps.max() <= 1.5 * COUNTS_0_3_RAD * longest_gap / 0.5 + 1, (goals, longest_gap)
+    assert steps.max() < COUNTS_0_3_RAD / 2, goals  # whatever the timing: never a jump
 
 
 def test_once_armed_commands_are_followed_and_without_them_it_stands(rig) -> None:
@@ -307,3 +314,19 @@ def test_diagnostics_carry_each_servo_the_bus_time_overruns_torque_and_watchdog(
     assert "ticks_overrun_total" in values
     assert values["torque"] == "armed"
     assert values["watchdog"] == "armed 0.3 s"
+
+
+def test_a_servo_whose_set_up_failed_is_not_read_until_it_is_set_up_again(graph, tmp_path) -> None:
+    """Its Indirect Address map was not written, so its state block is not its state: reading
+    it would publish made-up numbers. It is NaN until a later set-up (one a tick) succeeds."""
+    rig = Rig(graph, tmp_path, prepare=lambda bus: bus.silence(5))
+    try:
+        rig.bus.servo(5).set_present_position(2048 + COUNTS_0_3_RAD)
+        rig.spin_for(0.3)
+        assert math.isnan(rig.joints[-1].position[4])  # CR2, servo 5
+        assert 5 in rig.node.bus.not_set_up
+        rig.bus.silence(5, on=False)
+        rig.wait_for(lambda: abs(rig.joints[-1].position[4] - 0.3) < 2e-3, "CR2 read right")
+        assert not rig.node.bus.not_set_up
+    finally:
+        rig.close()

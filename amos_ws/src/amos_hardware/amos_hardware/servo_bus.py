@@ -63,7 +63,7 @@ FAST_READ_FAILURES_BEFORE_FALLBACK = 3
 #: group read (where each of its timeouts would fail the group and cost the tick a fall-back).
 LEFT_OUT_AFTER_SILENT_S = 1.0
 #: Tries of one set-up read or write before the servo counts as not answering.
-INSTRUCTION_ATTEMPTS = 2
+INSTRUCTION_ATTEMPTS = 3
 #: How long a rebooted servo may take to answer again (s).
 REBOOT_ANSWER_S = 2.0
 
@@ -145,6 +145,7 @@ class ServoBus:
         self._fast_failures = 0
         self._probe_next = 0
         self._silent_since: dict[int, float] = {}
+        self._not_set_up: set[int] = set()
 
     # --- the port ------------------------------------------------------------------------
     @property
@@ -155,6 +156,7 @@ class ServoBus:
         """Open the port at the baud rate; PortLostError when it cannot be opened."""
         self.close()
         self._silent_since.clear()
+        self._not_set_up.clear()
         port = _BlockingPort(self.port_name)
         try:
             opened = port.openPort() and port.setBaudRate(self.baud_rate)
@@ -200,23 +202,39 @@ class ServoBus:
     def configure(self, ids: Iterable[int]) -> list[str]:
         """Torque off and the set-up of each servo in ``ids``: Return Delay Time 0 and position
         mode (EEPROM, written only where they differ), the Indirect Address map of the state
-        block, the Bus Watchdog off. Returns the problems met (one line per servo)."""
+        block, the Bus Watchdog off. Returns the problems met (one line per servo).
+
+        A servo whose set-up failed is not read (its state block would not be the one mapped:
+        its readings would be made up) until a later set-up succeeds: :meth:`read_servos` tries
+        one such servo again each tick."""
         problems = []
         for dxl_id in ids:
             try:
-                self._write(dxl_id, TORQUE_ENABLE, 0)
-                self._write_if_differs(dxl_id, RETURN_DELAY_TIME, 0)
-                self._write_if_differs(dxl_id, OPERATING_MODE, OPERATING_MODE_POSITION)
-                for slot, address in enumerate(indirect_addresses()):
-                    target = INDIRECT_ADDRESS_1.address + INDIRECT_ADDRESS_1.size * slot
-                    self._write(dxl_id, Item(target, 2), address)
-                self._write(dxl_id, BUS_WATCHDOG, 0)
+                self._set_up(dxl_id)
             except ServoRefusedError as error:
+                self._not_set_up.add(dxl_id)
                 problems.append(str(error))
+            else:
+                self._not_set_up.discard(dxl_id)
+        self.regroup(self._grouped or self.servo_ids)
         return problems
 
+    def _set_up(self, dxl_id: int) -> None:
+        self._write(dxl_id, TORQUE_ENABLE, 0)
+        self._write_if_differs(dxl_id, RETURN_DELAY_TIME, 0)
+        self._write_if_differs(dxl_id, OPERATING_MODE, OPERATING_MODE_POSITION)
+        for slot, address in enumerate(indirect_addresses()):
+            target = INDIRECT_ADDRESS_1.address + INDIRECT_ADDRESS_1.size * slot
+            self._write(dxl_id, Item(target, 2), address)
+        self._write(dxl_id, BUS_WATCHDOG, 0)
+
+    @property
+    def not_set_up(self) -> set[int]:
+        """Servos whose set-up failed: they are not read until it succeeds."""
+        return set(self._not_set_up)
+
     def _write(self, dxl_id: int, item: Item, value: int) -> None:
-        """Write ``value`` and wait for the servo's answer (tried twice)."""
+        """Write ``value`` and wait for the servo's answer (up to INSTRUCTION_ATTEMPTS tries)."""
         writers = {
             1: self._packets.write1ByteTxRx,
             2: self._packets.write2ByteTxRx,
@@ -239,7 +257,7 @@ class ServoBus:
             )
 
     def _read(self, dxl_id: int, item: Item) -> int:
-        """Read one item of one servo (tried twice)."""
+        """Read one item of one servo (up to INSTRUCTION_ATTEMPTS tries)."""
         for _attempt in range(INSTRUCTION_ATTEMPTS):
             data, result, _error = self._call(
                 self._packets.readTxRx, dxl_id, item.address, item.size
@@ -259,7 +277,7 @@ class ServoBus:
     # --- each tick -------------------------------------------------------------------------
     def regroup(self, ids: Iterable[int]) -> None:
         """Read ``ids`` with one group read from now on (the others one by one, as probes)."""
-        wanted = tuple(i for i in self.servo_ids if i in set(ids))
+        wanted = tuple(i for i in self.servo_ids if i in set(ids) and i not in self._not_set_up)
         if wanted == self._grouped and self._group is not None:
             return
         self._grouped = wanted
@@ -282,12 +300,17 @@ class ServoBus:
         if self._grouped and not self._group_read(read, started, time_left_s):
             for dxl_id in self._grouped:
                 self._single_read(dxl_id, read)
-        outside = [i for i in self.servo_ids if i not in self._grouped]
+        if self._not_set_up:  # one set-up again per tick; it is read from the next on
+            retry = sorted(self._not_set_up)[self._probe_next % len(self._not_set_up)]
+            self.configure([retry])
+        outside = [
+            i for i in self.servo_ids if i not in self._grouped and i not in self._not_set_up
+        ]
         if outside:
             probe = outside[self._probe_next % len(outside)]
             self._probe_next += 1
             self._single_read(probe, read)
-        read.silent |= set(outside) - set(read.states)
+        read.silent |= (set(outside) - set(read.states)) | self._not_set_up
         now = time.monotonic()
         for dxl_id in self.servo_ids:
             if dxl_id in read.silent:
@@ -387,14 +410,19 @@ class ServoBus:
         """Torque on or off on ``ids`` at once (one sync write), then checked servo by servo
         and written again where it did not take. Returns the IDs still not in that state."""
         value = 1 if on else 0
-        self._sync_write(TORQUE_ENABLE, dict.fromkeys(ids, value))
-        failed = []
-        for dxl_id in ids:
-            try:
-                if self._read(dxl_id, TORQUE_ENABLE) != value:
-                    self._write(dxl_id, TORQUE_ENABLE, value)
-            except ServoRefusedError:
-                failed.append(dxl_id)
+        failed = list(ids)
+        for _round in range(INSTRUCTION_ATTEMPTS):  # a reply missed once is not a failure
+            self._sync_write(TORQUE_ENABLE, dict.fromkeys(failed, value))
+            still = []
+            for dxl_id in failed:
+                try:
+                    if self._read(dxl_id, TORQUE_ENABLE) != value:
+                        self._write(dxl_id, TORQUE_ENABLE, value)
+                except ServoRefusedError:
+                    still.append(dxl_id)
+            failed = still
+            if not failed:
+                break
         return failed
 
     def hold_present(self, ids: Sequence[int], states: dict[int, ServoState]) -> None:
