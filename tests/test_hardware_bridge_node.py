@@ -92,8 +92,17 @@ class Rig:
             JointState(name=list(positions), position=[float(v) for v in positions.values()])
         )
 
-    def newest_status(self):
-        return self.diagnostics[-1].status[0]
+    def wait_for_count(self, name: str, at_least: int, what: str) -> None:
+        """Until a /diagnostics report says the bridge counted ``name`` at least that often."""
+
+        def counted() -> bool:
+            return any(
+                kv.key == f"{name}_total" and int(kv.value) >= at_least
+                for m in self.diagnostics
+                for kv in m.status[0].values
+            )
+
+        self.wait_for(counted, what)
 
     def wait_for_status(self, words: str, timeout_s: float = 5.0):
         def said() -> bool:
@@ -181,14 +190,7 @@ def test_a_bad_command_is_refused_whole_and_counted(graph, tmp_path) -> None:
         # Each would move TR1 (to 0, to NaN, or to the limit 5 rad is clipped to) if applied.
         for bad in ({"TR1": 0.0, "NOPE": 0.1}, {"TR1": math.nan}, {"TR1": 5.0}):
             rig.command(**bad)
-        rig.wait_for(
-            lambda: any(
-                kv.key == "commands_refused_total" and int(kv.value) >= 3
-                for m in rig.diagnostics
-                for kv in m.status[0].values
-            ),
-            "three refusals on /diagnostics",
-        )
+        rig.wait_for_count("commands_refused", 3, "three refusals on /diagnostics")
         assert rig.goal(1) == 2048 + COUNTS_0_3_RAD
     finally:
         rig.close()
@@ -242,14 +244,7 @@ def test_a_hardware_error_is_named_with_its_bits_and_reboot_clears_it(rig) -> No
 def test_corrupt_replies_are_counted_and_the_readings_go_on(rig) -> None:
     before = len(rig.joints)
     rig.bus.corrupt_replies(4)
-    rig.wait_for(
-        lambda: any(
-            kv.key == "corrupt_replies_total" and int(kv.value) >= 1
-            for m in rig.diagnostics
-            for kv in m.status[0].values
-        ),
-        "corrupt replies counted",
-    )
+    rig.wait_for_count("corrupt_replies", 1, "corrupt replies counted")
     rig.wait_for(lambda: len(rig.joints) > before + 14, "a second of joint states")
     assert all(math.isfinite(p) for p in rig.joints[-1].position)
 

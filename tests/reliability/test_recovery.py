@@ -119,45 +119,58 @@ def test_graph_recovers_when_a_node_is_restarted(graph, node_processes, victim: 
             assert process.process.poll() is None, f"{name} died: {process.output()}"
 
 
-def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None:
-    """Driven by a /clock of the test's own, as a simulation drives it: the silence and the
+ONE_TICK_NS = 1_000_000_000 // 14
+
+
+class ClockedLearner:
+    """ico_node driven by a /clock of the test's own, as a simulation drives it: silences and
     fresh ticks are simulated time, so how fast this machine sends them decides nothing."""
-    from builtin_interfaces.msg import Time
-    from rosgraph_msgs.msg import Clock
 
-    node = graph.add(IcoNode, input_timeout_s=1.0)
-    probe = graph.probe()
-    out = ico_outputs(graph, probe)
-    v, rho1 = out[Topics.V], out[Topics.RHO1]
-    clock = probe.publisher(Topics.CLOCK, Clock)
-    probe.wait_for_subscribers(Topics.CLOCK)
-    tick = {"ns": 0}
+    def __init__(self, graph) -> None:
+        from rosgraph_msgs.msg import Clock
 
-    def send_at(step_ns: int, cs: float, us: float) -> None:
-        """One tick ``step_ns`` of simulated time after the last: its /clock (first, as the
-        bridge publishes it, and taken by the node before the inputs), then its inputs."""
-        tick["ns"] += step_ns
-        stamp = Time(sec=tick["ns"] // 1_000_000_000, nanosec=tick["ns"] % 1_000_000_000)
-        clock.publish(Clock(clock=stamp))
-        graph.spin_until(lambda: node._tick_clock.seconds == tick["ns"] * 1e-9)
-        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
+        self.graph = graph
+        self.node = graph.add(IcoNode, input_timeout_s=1.0)
+        self.probe = graph.probe()
+        out = ico_outputs(graph, self.probe)
+        self.v, self.rho1 = out[Topics.V], out[Topics.RHO1]
+        self.clock = self.probe.publisher(Topics.CLOCK, Clock)
+        self.probe.wait_for_subscribers(Topics.CLOCK)
 
-    one_tick_ns = 1_000_000_000 // 14
+    def send_at(self, ns: int, cs: float, us: float) -> None:
+        """One tick at simulated time ``ns``: its /clock (first, as the bridge publishes it,
+        and taken by the node before the inputs), then its inputs."""
+        from builtin_interfaces.msg import Time
+        from rosgraph_msgs.msg import Clock
+
+        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        self.clock.publish(Clock(clock=stamp))
+        self.graph.spin_until(lambda: self.node._tick_clock.seconds == ns * 1e-9)
+        send_tick(self.graph, self.probe, {Topics.CS: cs, Topics.US: us}, self.v)
+
+    def newest_rho1(self) -> float:
+        # rho1 is published once at start and once per tick.
+        self.graph.spin_until(lambda: len(self.rho1) == len(self.v) + 1)
+        return self.rho1[-1].data
+
+
+def test_learner_does_not_learn_from_the_first_tick_after_silence(graph) -> None:
+    learner = ClockedLearner(graph)
+    now = 0
     for _ in range(3):
-        send_at(one_tick_ns, 1.0, 0.0)
+        now += ONE_TICK_NS
+        learner.send_at(now, 1.0, 0.0)
     # The upstream node goes silent for 1.5 s, longer than input_timeout_s, and comes back
     # with the US on: that step happened while nobody was looking.
-    send_at(1_500_000_000, 1.0, 1.0)
-    # rho1 is published once at start and once per tick.
-    graph.spin_until(lambda: len(rho1) == len(v) + 1)
-    assert rho1[-1].data == 0.0
-    assert v[-1].data == pytest.approx(1.0)
+    now += 1_500_000_000
+    learner.send_at(now, 1.0, 1.0)
+    assert learner.newest_rho1() == 0.0
+    assert learner.v[-1].data == pytest.approx(1.0)
     # Fresh ticks (1/14 s apart) learn again: a new onset is learned.
-    send_at(one_tick_ns, 1.0, 0.0)
-    send_at(one_tick_ns, 1.0, 1.0)
-    graph.spin_until(lambda: len(rho1) == len(v) + 1)
-    assert rho1[-1].data == pytest.approx(0.35)
-    assert all(math.isfinite(m.data) for m in v)
+    learner.send_at(now + ONE_TICK_NS, 1.0, 0.0)
+    learner.send_at(now + 2 * ONE_TICK_NS, 1.0, 1.0)
+    assert learner.newest_rho1() == pytest.approx(0.35)
+    assert all(math.isfinite(m.data) for m in learner.v)
 
 
 def _start_ico(graph, weight_file: Path):
@@ -209,29 +222,12 @@ def test_a_simulated_clock_that_goes_back_is_not_learned_across(graph) -> None:
     """A new simulation restarts /clock at 0 while the learner runs: the US step between the
     old simulation's last tick and the new one's first happened in no one tick, so it teaches
     nothing (the `0.0 <= gap` guard of ico_node._fresh_tick); the ticks after it learn again."""
-    from builtin_interfaces.msg import Time
-    from rosgraph_msgs.msg import Clock
-
-    node = graph.add(IcoNode, input_timeout_s=1.0)
-    probe = graph.probe()
-    out = ico_outputs(graph, probe)
-    v, rho1 = out[Topics.V], out[Topics.RHO1]
-    clock = probe.publisher(Topics.CLOCK, Clock)
-    probe.wait_for_subscribers(Topics.CLOCK)
-
-    def send_at(ns: int, cs: float, us: float) -> None:
-        clock.publish(Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
-        graph.spin_until(lambda: node._tick_clock.seconds == ns * 1e-9)
-        send_tick(graph, probe, {Topics.CS: cs, Topics.US: us}, v)
-
-    one_tick_ns = 1_000_000_000 // 14
+    learner = ClockedLearner(graph)
     for k in range(3):
-        send_at(50_000_000_000 + k * one_tick_ns, 1.0, 0.0)  # the old simulation, at 50 s
-    send_at(one_tick_ns, 1.0, 1.0)  # the new one: the clock went back by 50 s, the US is on
-    graph.spin_until(lambda: len(rho1) == len(v) + 1)
-    assert rho1[-1].data == 0.0
-    assert node._events.total["silences"] == 1  # reported on /diagnostics as a silence
-    send_at(2 * one_tick_ns, 1.0, 0.0)
-    send_at(3 * one_tick_ns, 1.0, 1.0)
-    graph.spin_until(lambda: len(rho1) == len(v) + 1)
-    assert rho1[-1].data == pytest.approx(0.35)
+        learner.send_at(50_000_000_000 + k * ONE_TICK_NS, 1.0, 0.0)  # the old one, at 50 s
+    learner.send_at(ONE_TICK_NS, 1.0, 1.0)  # the new one: back by 50 s, the US is on
+    assert learner.newest_rho1() == 0.0
+    assert learner.node._events.total["silences"] == 1  # reported on /diagnostics
+    learner.send_at(2 * ONE_TICK_NS, 1.0, 0.0)
+    learner.send_at(3 * ONE_TICK_NS, 1.0, 1.0)
+    assert learner.newest_rho1() == pytest.approx(0.35)
