@@ -22,8 +22,8 @@ export AMOS_TEST_SCRATCH="$scratch"
 export MPLBACKEND=Agg
 
 amos_say "test: ruff check and format check"
-ruff check . || amos_die "ruff check found problems (fix them or run: ruff check --fix .)"
-ruff format --check . || amos_die "ruff format found unformatted files (run: ruff format .)"
+ruff check --no-cache . || amos_die "ruff check found problems (fix them or run: ruff check --fix .)"
+ruff format --no-cache --check . || amos_die "ruff format found unformatted files (run: ruff format .)"
 
 tier=()
 if [ "${1:-}" = "--fast" ]; then

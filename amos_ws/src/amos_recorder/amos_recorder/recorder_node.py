@@ -29,14 +29,6 @@ from amos_common.names import (
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_recorder.bag import (
-    BAG_FOLDER,
-    BagWriter,
-    string_message,
-    transforms_message,
-    type_name,
-)
-from amos_recorder.recording import TickTable, scenario_columns
 from amos_sim_bridge.frames import RobotFrames, odometry_transform
 from amos_sim_bridge.geometry import yaw_of
 from amos_sim_bridge.robot_model import URDF_PATH
@@ -49,6 +41,15 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray
 from visualization_msgs.msg import Marker
+
+from amos_recorder.bag import (
+    BAG_FOLDER,
+    BagWriter,
+    string_message,
+    transforms_message,
+    type_name,
+)
+from amos_recorder.recording import TickTable, scenario_columns
 
 #: Every topic of the graph: relative name -> (type, QoS). /clock comes first: the bridge
 #: publishes it first in each tick, and an executor that finds several messages ready takes

@@ -32,6 +32,7 @@ from amos_cpg.patterns import DEFAULT_PATTERN, PATTERNS
 from amos_experiment.metrics import TOUCH_DISTANCE_M, path_length
 from amos_preprocess.obstacle import OBSTACLE_SENSORS, ObstacleNetwork
 from amos_sim_bridge.simulation import AmosSimulation
+
 from amos_studies.closed_loop import ClosedLoop
 
 DEFAULT_MINUTES = 10.0

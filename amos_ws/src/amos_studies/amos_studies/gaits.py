@@ -55,6 +55,7 @@ from amos_cpg.motor import LocomotionController
 from amos_cpg.patterns import PATTERNS
 from amos_sim_bridge.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
+
 from amos_studies.closed_loop import ClosedLoop, window_ticks
 from amos_studies.gait_check import foot_slips, has_fallen, wrap_angle
 
