@@ -1,11 +1,12 @@
 """The layering of the product, checked from the source: who may import whom.
 
-The controller (amos_preprocess, amos_learning, amos_cpg) and the simulator (amos_sim_bridge)
-build on amos_common alone: the controller imports no simulator (no amos_sim_bridge, no
-pybullet), the simulator no controller, and amos_common none of them. amos_hardware drives the
-real servos: it may import amos_common, and only its bus_emulator (the emulated bus, a test
-and bench tool) may use the simulator, from inside a function, so that the bridge node and the
-servo bus never load it.
+The controller (amos_preprocess, amos_learning, amos_cpg) builds on amos_common alone, the
+simulator (amos_sim_bridge) on amos_common and the robot description (amos_description), which
+itself builds on amos_common alone and loads no simulator: the controller imports no simulator
+(no amos_sim_bridge, no pybullet), the simulator no controller, and amos_common none of them.
+amos_hardware drives the real servos: it may import amos_common, and only its bus_emulator (the
+emulated bus, a test and bench tool) may use the simulator, from inside a function, so that the
+bridge node and the servo bus never load it.
 
 Every import of every module is read with `ast` (also those inside functions, try blocks or
 `if TYPE_CHECKING:`), so a lazy import cannot slip past.
@@ -27,6 +28,7 @@ CONTROLLER = ("amos_preprocess", "amos_learning", "amos_cpg")
 SIMULATOR = "amos_sim_bridge"
 #: What the simulator is made of outside the project: loading either is loading the simulator.
 SIMULATOR_LIBRARIES = ("pybullet", "pybullet_data", "pybullet_utils")
+DESCRIPTION = "amos_description"
 HARDWARE = "amos_hardware"
 #: amos_hardware's modules that run against the real bus: they must not reach the simulator.
 HARDWARE_ON_THE_BUS = ("hardware_bridge_node", "servo_bus")
@@ -120,10 +122,16 @@ def _project_imports(package: str) -> list[Import]:
     ]
 
 
-@pytest.mark.parametrize("package", [*CONTROLLER, SIMULATOR])
-def test_the_controller_and_the_simulator_import_only_amos_common_of_the_project(package):
+@pytest.mark.parametrize("package", [*CONTROLLER, DESCRIPTION])
+def test_the_controller_and_the_description_import_only_amos_common_of_the_project(package):
     others = [str(i) for i in _project_imports(package) if i.top != "amos_common"]
     assert others == [], f"{package} may import only amos_common of the project"
+
+
+def test_the_simulator_imports_only_amos_common_and_the_description_of_the_project():
+    allowed = ("amos_common", DESCRIPTION)
+    others = [str(i) for i in _project_imports(SIMULATOR) if i.top not in allowed]
+    assert others == [], f"{SIMULATOR} may import only amos_common and {DESCRIPTION}"
 
 
 def test_amos_common_imports_no_other_package_of_the_project():
@@ -131,8 +139,8 @@ def test_amos_common_imports_no_other_package_of_the_project():
     assert found == [], "amos_common is the base every package builds on: it imports none of them"
 
 
-@pytest.mark.parametrize("package", [*CONTROLLER, "amos_common"])
-def test_the_controller_imports_no_simulator(package):
+@pytest.mark.parametrize("package", [*CONTROLLER, "amos_common", DESCRIPTION])
+def test_the_controller_and_the_description_import_no_simulator(package):
     simulator = (SIMULATOR, *SIMULATOR_LIBRARIES)
     found = [str(i) for m in imports_of(package).values() for i in m if i.top in simulator]
     assert found == [], f"{package} must run without the simulator"

@@ -11,9 +11,9 @@ from amos_common.names import Topics
 from amos_common.robot import SENSOR_INDEX, SENSOR_LABELS
 from amos_cpg.cpg_node import CpgNode
 from amos_cpg.motor import LocomotionController
+from amos_description.geometry import yaw_of
 from amos_preprocess.obstacle import ObstacleNetwork
 from amos_preprocess.preprocess_node import PreprocessNode
-from amos_sim_bridge.geometry import yaw_of
 from amos_testing import VAnswerer, set_parameter, start_bridge
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState

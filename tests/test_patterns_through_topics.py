@@ -11,8 +11,8 @@ from amos_common.names import Topics
 from amos_common.robot import JOINT_NAMES
 from amos_cpg.cpg_node import CpgNode
 from amos_cpg.patterns import PATTERNS
-from amos_sim_bridge.geometry import rotation_matrix, yaw_of
-from amos_sim_bridge.robot_table import ROBOT
+from amos_description.geometry import rotation_matrix, yaw_of
+from amos_description.robot_table import ROBOT
 from amos_testing import VAnswerer, set_parameter, start_bridge
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState

@@ -134,13 +134,13 @@ def test_topics_place_every_link_and_the_predator_in_the_odom_frame(graph) -> No
     found through odom -> base_link -> ... -> tail_tip from the robot description and
     joint_states, lies predator_distance from the predator marker's surface."""
     from amos_common.names import Frames
-    from amos_sim_bridge.frames import (
+    from amos_description.frames import (
         RobotFrames,
         odometry_transform,
         quaternion_multiply,
         rotate,
     )
-    from amos_sim_bridge.robot_model import SPRING_JOINT_NAMES, URDF_PATH
+    from amos_description.robot_model import SPRING_JOINT_NAMES, URDF_PATH
     from visualization_msgs.msg import Marker
 
     start_bridge(graph, **{"scenario.enabled": True, "scenario.first_attack_at_s": 0.5})
@@ -301,7 +301,7 @@ def test_odometry_twist_is_in_base_link_while_the_robot_turns(graph) -> None:
     """nav_msgs/Odometry carries its twist in child_frame_id (base_link): for a turning robot
     the twist, carried back into odom by the heading, must retrace the path of the poses."""
     from amos_cpg.motor import LocomotionController
-    from amos_sim_bridge.geometry import yaw_of
+    from amos_description.geometry import yaw_of
 
     start_bridge(graph)
     probe = graph.probe()

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>amos_common</exec_depend>
+  <exec_depend>amos_description</exec_depend>
   <exec_depend>amos_preprocess</exec_depend>
   <exec_depend>amos_learning</exec_depend>
   <exec_depend>amos_cpg</exec_depend>

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 from amos_common.names import Frames
+from amos_description.frames import quaternion_multiply, rotate
 from amos_recorder.bag import BAG_FOLDER
-from amos_sim_bridge.frames import quaternion_multiply, rotate
 
 #: A frame in its parent: (parent, translation, xyzw rotation).
 Edge = tuple[str, tuple[float, float, float], tuple[float, float, float, float]]

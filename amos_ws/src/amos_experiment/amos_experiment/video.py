@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from amos_description.geometry import yaw_of
 from amos_recorder.bag import BAG_FOLDER
 from amos_recorder.recording import read_csv
-from amos_sim_bridge.geometry import yaw_of
 
 WIDTH, HEIGHT = 256, 192
 #: Frames per second of simulated time (the video plays in real time).
@@ -104,8 +104,8 @@ class _Scene:
     """A PyBullet client holding the robot, a striped floor and the speaker."""
 
     def __init__(self) -> None:
+        from amos_description.robot_model import PYBULLET_URDF_PATH
         from amos_sim_bridge.pybullet_io import captured_c_output, load_pybullet
-        from amos_sim_bridge.robot_model import PYBULLET_URDF_PATH
 
         self.pb = load_pybullet().module
         pb = self.pb

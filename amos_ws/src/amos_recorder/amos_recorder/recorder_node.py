@@ -29,9 +29,9 @@ from amos_common.names import (
 from amos_common.parameters import ParamSpec, ValidatedParameters
 from amos_common.qos import LATCHED_QOS, TICK_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_sim_bridge.frames import RobotFrames, odometry_transform
-from amos_sim_bridge.geometry import yaw_of
-from amos_sim_bridge.robot_model import URDF_PATH
+from amos_description.frames import RobotFrames, odometry_transform
+from amos_description.geometry import yaw_of
+from amos_description.robot_model import URDF_PATH
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node

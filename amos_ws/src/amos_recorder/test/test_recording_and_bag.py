@@ -3,9 +3,9 @@ from pathlib import Path
 
 import pytest
 from amos_common.qos import LATCHED_QOS, TICK_QOS
+from amos_description.frames import Transform
 from amos_recorder.bag import BagWriter, transforms_message
 from amos_recorder.recording import COLUMNS, TickTable, read_csv
-from amos_sim_bridge.frames import Transform
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float32

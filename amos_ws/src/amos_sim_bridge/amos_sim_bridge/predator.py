@@ -33,8 +33,8 @@ import numpy as np
 from amos_common.fields import described
 from amos_common.names import SCENARIO_PROTOCOLS
 from amos_common.validation import finite
+from amos_description.geometry import horizontal
 
-from amos_sim_bridge.geometry import horizontal
 from amos_sim_bridge.protocols import (
     ATTACK_END_RULES,
     CS_ONLY_STAND_OFF_M,

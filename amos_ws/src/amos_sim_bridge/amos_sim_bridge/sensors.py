@@ -27,10 +27,9 @@ from typing import Any
 
 import numpy as np
 from amos_common.robot import LEGS, SENSOR_INDEX, SENSOR_LABELS
-
-from amos_sim_bridge.geometry import rotation_matrix
-from amos_sim_bridge.robot_model import BASE_LINK, REAR_LINK, TAIL_TIP_LINK
-from amos_sim_bridge.robot_table import ROBOT
+from amos_description.geometry import rotation_matrix
+from amos_description.robot_model import BASE_LINK, REAR_LINK, TAIL_TIP_LINK
+from amos_description.robot_table import ROBOT
 
 #: Collision-filter group bit of every robot link; the sensor rays ignore it (no self-hits).
 ROBOT_COLLISION_GROUP = 0x4

@@ -41,6 +41,8 @@ from amos_common.names import (
 from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
 from amos_common.qos import TICK_QOS
 from amos_common.robot import JOINT_NAMES, SENSOR_LABELS
+from amos_description.frames import odometry_transform, twist_in_child_frame
+from amos_description.robot_model import SPRING_JOINT_NAMES
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -49,8 +51,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
-from amos_sim_bridge.frames import odometry_transform, twist_in_child_frame
-from amos_sim_bridge.robot_model import SPRING_JOINT_NAMES
 from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 from amos_sim_bridge.world import DEFAULT_WORLD, WORLDS
 

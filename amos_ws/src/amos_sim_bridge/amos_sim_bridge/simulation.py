@@ -24,18 +24,18 @@ import numpy as np
 from amos_common.names import TICK_RATE_HZ
 from amos_common.robot import JOINT_NAMES, LEGS
 from amos_common.validation import finite
-
-from amos_sim_bridge.geometry import rotation_matrix
-from amos_sim_bridge.predator import Predator, ScenarioConfig, ScenarioStatus, scenario_rng
-from amos_sim_bridge.pybullet_io import captured_c_output, load_pybullet
-from amos_sim_bridge.robot_model import (
+from amos_description.geometry import rotation_matrix
+from amos_description.robot_model import (
     BASE_LINK,
     PYBULLET_URDF_PATH,
     SPRING_JOINT_NAMES,
     TAIL_TIP_LINK,
     foot_link,
 )
-from amos_sim_bridge.robot_table import ROBOT
+from amos_description.robot_table import ROBOT
+
+from amos_sim_bridge.predator import Predator, ScenarioConfig, ScenarioStatus, scenario_rng
+from amos_sim_bridge.pybullet_io import captured_c_output, load_pybullet
 from amos_sim_bridge.sensors import (
     ROBOT_COLLISION_GROUP,
     BodyState,

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from amos_common.robot import SENSOR_INDEX
 from amos_cpg.motor import GaitParams, LocomotionController
-from amos_sim_bridge.geometry import yaw_of
+from amos_description.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
 
 from amos_studies.closed_loop import ClosedLoop, window_ticks

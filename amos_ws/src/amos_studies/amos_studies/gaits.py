@@ -53,7 +53,7 @@ from amos_common.names import TICK_RATE_HZ
 from amos_common.robot import JOINT_NAMES
 from amos_cpg.motor import LocomotionController
 from amos_cpg.patterns import PATTERNS
-from amos_sim_bridge.geometry import yaw_of
+from amos_description.geometry import yaw_of
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
 
 from amos_studies.closed_loop import ClosedLoop, window_ticks

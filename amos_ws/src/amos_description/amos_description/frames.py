@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from amos_common.names import Frames
 
-from amos_sim_bridge.geometry import rotation_matrix
+from amos_description.geometry import rotation_matrix
 
 Vector = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]

@@ -1,17 +1,14 @@
-"""The generated URDF: valid XML, the interface's joint names, limits, masses, mirrored axes."""
+"""The generated URDF: valid XML, the interface's joint names, limits, masses, the two roots."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-import numpy as np
-import pybullet
 import pytest
 from amos_common.robot import JOINT_LIMITS, JOINT_NAMES, LEG_JOINT_NAMES, LEGS
-from amos_sim_bridge import robot_model
-from amos_sim_bridge.inertia import box_inertia, cylinder_inertia
-from amos_sim_bridge.pybullet_io import captured_c_output
-from amos_sim_bridge.robot_model import (
+from amos_description import robot_model
+from amos_description.inertia import box_inertia, cylinder_inertia
+from amos_description.robot_model import (
     PYBULLET_URDF_PATH,
     SPRING_JOINT_NAMES,
     TAIL_TIP_LINK,
@@ -19,9 +16,7 @@ from amos_sim_bridge.robot_model import (
     foot_link,
     urdf_text,
 )
-from amos_sim_bridge.robot_table import ROBOT, RobotTable
-
-SERVO_STEP_RAD = 0.3
+from amos_description.robot_table import ROBOT, RobotTable
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +27,7 @@ def urdf() -> ET.Element:
 @pytest.mark.parametrize(("path", "ros_root"), [(URDF_PATH, True), (PYBULLET_URDF_PATH, False)])
 def test_committed_urdfs_equal_the_generated_ones(path, ros_root: bool) -> None:
     assert path.read_text(encoding="utf-8") == urdf_text(ros_root=ros_root), (
-        f"urdf/{path.name} is stale: run `python -m amos_sim_bridge.robot_model`"
+        f"urdf/{path.name} is stale: run `python -m amos_description.robot_model`"
     )
 
 
@@ -123,53 +118,3 @@ def test_robot_table_refuses_a_spring_outside_the_tibia() -> None:
         RobotTable(spring_from_knee_m=0.5).validate()
     with pytest.raises(ValueError, match="bracket the standing posture"):
         RobotTable(joint_limits={name: (0.1, 1.0) for name in JOINT_NAMES}).validate()
-
-
-@pytest.fixture(scope="module")
-def hanging_robot():
-    """The robot with its base fixed in the air, for kinematics."""
-    with captured_c_output():
-        client = pybullet.connect(pybullet.DIRECT)
-        robot = pybullet.loadURDF(
-            str(PYBULLET_URDF_PATH),
-            useFixedBase=True,
-            physicsClientId=client,
-            basePosition=[0, 0, 1],
-        )
-    index = {}
-    for j in range(pybullet.getNumJoints(robot, physicsClientId=client)):
-        info = pybullet.getJointInfo(robot, j, physicsClientId=client)
-        index[info[1].decode()] = j
-        index[info[12].decode()] = j
-    yield client, robot, index
-    pybullet.disconnect(client)
-
-
-def _foot_in_base(hanging_robot, joint: str, angle: float, leg: str) -> np.ndarray:
-    client, robot, index = hanging_robot
-    for name in JOINT_NAMES:
-        pybullet.resetJointState(robot, index[name], 0.0, physicsClientId=client)
-    pybullet.resetJointState(robot, index[joint], angle, physicsClientId=client)
-    state = pybullet.getLinkState(
-        robot, index[foot_link(leg)], computeForwardKinematics=1, physicsClientId=client
-    )
-    return np.asarray(state[4]) - np.array([0.0, 0.0, 1.0])
-
-
-@pytest.mark.parametrize("leg", LEGS)
-def test_positive_angles_swing_forward_lift_and_extend_on_both_sides(hanging_robot, leg) -> None:
-    outward = 1.0 if leg[0] == "L" else -1.0
-    rest = _foot_in_base(hanging_robot, f"T{leg}", 0.0, leg)
-    forward = _foot_in_base(hanging_robot, f"T{leg}", SERVO_STEP_RAD, leg) - rest
-    lifted = _foot_in_base(hanging_robot, f"C{leg}", SERVO_STEP_RAD, leg) - rest
-    extended = _foot_in_base(hanging_robot, f"F{leg}", SERVO_STEP_RAD, leg) - rest
-    assert forward[0] > 0.02, f"positive T{leg} must swing the foot forward"
-    assert lifted[2] > 0.02, f"positive C{leg} must lift the foot"
-    assert extended[1] * outward > 0.02, f"positive F{leg} must move the foot outward"
-
-
-def test_standing_posture_puts_every_foot_straight_below_its_knee(hanging_robot) -> None:
-    # The foot link's frame sits at the spring; the foot centre lies the rest of the tibia below.
-    below_spring = ROBOT.tibia_length_m - ROBOT.spring_from_knee_m
-    heights = [_foot_in_base(hanging_robot, "BJ", 0.0, leg)[2] - below_spring for leg in LEGS]
-    assert heights == pytest.approx([-ROBOT.tibia_length_m] * len(LEGS), abs=1e-6)

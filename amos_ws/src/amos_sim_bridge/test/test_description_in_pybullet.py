@@ -1,4 +1,5 @@
-"""The TF frames computed from the robot description equal PyBullet's link frames."""
+"""The robot description as PyBullet simulates it: the frames the description gives every link
+are where PyBullet puts them, and the mirrored joint axes move the feet as the description says."""
 
 from __future__ import annotations
 
@@ -6,23 +7,26 @@ import numpy as np
 import pybullet
 import pytest
 from amos_common.names import Frames
-from amos_sim_bridge.frames import (
+from amos_common.robot import JOINT_NAMES, LEGS
+from amos_description.frames import (
     RobotFrames,
     odometry_transform,
     quaternion_from_rpy,
     quaternion_multiply,
     rotate,
-    twist_in_child_frame,
 )
-from amos_sim_bridge.pybullet_io import captured_c_output
-from amos_sim_bridge.robot_model import (
+from amos_description.robot_model import (
     BASE_LINK,
     PYBULLET_URDF_PATH,
     ROOT_LINK,
     SPRING_JOINT_NAMES,
     URDF_PATH,
+    foot_link,
 )
+from amos_description.robot_table import ROBOT
+from amos_sim_bridge.pybullet_io import captured_c_output
 
+SERVO_STEP_RAD = 0.3
 BASE_POSITION = (0.3, -0.2, 0.5)
 BASE_ORIENTATION = quaternion_from_rpy(0.1, -0.2, 0.7)
 
@@ -97,26 +101,51 @@ def test_description_frames_give_every_link_where_pybullet_puts_it() -> None:
     assert poses[BASE_LINK][0] == pytest.approx(BASE_POSITION)
 
 
-def test_every_non_fixed_joint_is_movable_and_the_two_fixed_ones_are_static() -> None:
-    frames = RobotFrames.from_urdf(URDF_PATH)
-    assert {t.child for t in frames.static_transforms()} == {BASE_LINK, "tail_tip"}
-    assert set(SPRING_JOINT_NAMES) <= set(frames.movable_names)
-    assert len(frames.movable_names) == 26
+@pytest.fixture(scope="module")
+def hanging_robot():
+    """The robot with its base fixed in the air, for kinematics."""
+    with captured_c_output():
+        client = pybullet.connect(pybullet.DIRECT)
+        robot = pybullet.loadURDF(
+            str(PYBULLET_URDF_PATH),
+            useFixedBase=True,
+            physicsClientId=client,
+            basePosition=[0, 0, 1],
+        )
+    index = {}
+    for j in range(pybullet.getNumJoints(robot, physicsClientId=client)):
+        info = pybullet.getJointInfo(robot, j, physicsClientId=client)
+        index[info[1].decode()] = j
+        index[info[12].decode()] = j
+    yield client, robot, index
+    pybullet.disconnect(client)
 
 
-def test_unknown_joint_types_are_refused() -> None:
-    urdf = (
-        '<robot name="r"><link name="a"/><link name="b"/>'
-        '<joint name="j" type="planar"><parent link="a"/><child link="b"/></joint></robot>'
+def _foot_in_base(hanging_robot, joint: str, angle: float, leg: str) -> np.ndarray:
+    client, robot, index = hanging_robot
+    for name in JOINT_NAMES:
+        pybullet.resetJointState(robot, index[name], 0.0, physicsClientId=client)
+    pybullet.resetJointState(robot, index[joint], angle, physicsClientId=client)
+    state = pybullet.getLinkState(
+        robot, index[foot_link(leg)], computeForwardKinematics=1, physicsClientId=client
     )
-    with pytest.raises(ValueError, match="planar"):
-        RobotFrames.from_urdf(urdf)
+    return np.asarray(state[4]) - np.array([0.0, 0.0, 1.0])
 
 
-def test_a_twist_is_expressed_in_the_child_frame() -> None:
-    """Hand-worked: a robot yawed 90° left that moves along world +y moves forward (+x) in its
-    own frame; its yaw rate is the same in both frames (the axis is z)."""
-    half = np.sqrt(0.5)
-    linear, angular = twist_in_child_frame((0.0, 0.0, half, half), (0.0, 0.2, 0.0), (0, 0, 0.5))
-    assert linear == pytest.approx([0.2, 0.0, 0.0], abs=1e-12)
-    assert angular == pytest.approx([0.0, 0.0, 0.5], abs=1e-12)
+@pytest.mark.parametrize("leg", LEGS)
+def test_positive_angles_swing_forward_lift_and_extend_on_both_sides(hanging_robot, leg) -> None:
+    outward = 1.0 if leg[0] == "L" else -1.0
+    rest = _foot_in_base(hanging_robot, f"T{leg}", 0.0, leg)
+    forward = _foot_in_base(hanging_robot, f"T{leg}", SERVO_STEP_RAD, leg) - rest
+    lifted = _foot_in_base(hanging_robot, f"C{leg}", SERVO_STEP_RAD, leg) - rest
+    extended = _foot_in_base(hanging_robot, f"F{leg}", SERVO_STEP_RAD, leg) - rest
+    assert forward[0] > 0.02, f"positive T{leg} must swing the foot forward"
+    assert lifted[2] > 0.02, f"positive C{leg} must lift the foot"
+    assert extended[1] * outward > 0.02, f"positive F{leg} must move the foot outward"
+
+
+def test_standing_posture_puts_every_foot_straight_below_its_knee(hanging_robot) -> None:
+    # The foot link's frame sits at the spring; the foot centre lies the rest of the tibia below.
+    below_spring = ROBOT.tibia_length_m - ROBOT.spring_from_knee_m
+    heights = [_foot_in_base(hanging_robot, "BJ", 0.0, leg)[2] - below_spring for leg in LEGS]
+    assert heights == pytest.approx([-ROBOT.tibia_length_m] * len(LEGS), abs=1e-6)
