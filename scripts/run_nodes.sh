@@ -37,6 +37,9 @@ for arg in "${extra[@]}"; do
   case "$arg" in __ns:=*) namespace=${arg#__ns:=}; namespace=${namespace#/} ;; esac
 done
 weight=(-p "weight_file:=${ROS_HOME:-$HOME/.ros}/amos/$namespace/rho1.json")
+# Outside the default namespace every TF frame carries "<namespace>/" (as the launch file does).
+prefix=()
+[ "$namespace" = amos ] || prefix=(-p "frame_prefix:=$namespace/")
 
 groups=()
 start() { # start NAME PKG EXE [ROS ARGS]
@@ -62,7 +65,8 @@ sim_time=(-p use_sim_time:=true)
 start preprocess amos_preprocess preprocess_node "${sim_time[@]}"
 start ico amos_learning ico_node "${sim_time[@]}" "${weight[@]}"
 start cpg amos_cpg cpg_node "${sim_time[@]}"
-start sim amos_sim_bridge sim_bridge_node -p mode:="$mode" "${bridge_args[@]}"
+start state amos_description state_publisher "${sim_time[@]}" "${prefix[@]}"
+start sim amos_sim_bridge sim_bridge_node -p mode:="$mode" "${bridge_args[@]}" "${prefix[@]}"
 amos_say "running; watch with: ./scripts/echo.sh /amos/learning/rho1 (Ctrl-C stops all)"
 # `wait` returns early when a signal's trap runs; the trap has then stopped every group.
 wait "${groups[@]}" 2>/dev/null || true

@@ -150,10 +150,11 @@ def assert_video_shows_the_run(run_dir: Path) -> None:
 
 def assert_bag_holds_every_topic(bag: Path, result) -> None:
     """The rosbag2 bag, read with mcap-ros2-support (not the library that wrote it): every
-    topic of the graph each tick, TF and the robot description for a viewer, the QoS."""
+    topic of the graph each tick, TF and the robot description for a viewer (recorded live
+    from the state publisher and the simulator), the QoS."""
     import yaml
     from amos_common.names import Frames, Topics
-    from amos_recorder.recorder_node import MADE_TOPICS, RECORDED_TOPICS
+    from amos_recorder.recorder_node import RECORDED_TOPICS
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
@@ -177,11 +178,11 @@ def assert_bag_holds_every_topic(bag: Path, result) -> None:
                 tf.extend(decoded.transforms)
             elif topic == Topics.TF_STATIC:
                 static.extend(decoded.transforms)
-            elif topic == Topics.ROBOT_DESCRIPTION:
+            elif topic.endswith(Topics.ROBOT_DESCRIPTION):
                 description.append(decoded.data)
             elif topic.endswith(Topics.PREDATOR_MARKER):
                 markers.append(decoded)
-    assert len(counts) == len(RECORDED_TOPICS) + len(MADE_TOPICS)
+    assert len(counts) == len(RECORDED_TOPICS)
     ticks = len(result.columns["t"])
     assert counts[Topics.CLOCK] >= ticks - 1 and len(odom) >= ticks - 1
     # Each message is logged at the sim time of its tick: /clock at the time it carries.
@@ -209,7 +210,8 @@ def assert_bag_holds_every_topic(bag: Path, result) -> None:
     }
     latched = {name for name, kind in durability.items() if kind == "transient_local"}
     rho1_topic = next(name for name in durability if name.endswith("learning/rho1"))
-    assert latched == {rho1_topic, Topics.TF_STATIC, Topics.ROBOT_DESCRIPTION}
+    description_topic = next(n for n in durability if n.endswith(Topics.ROBOT_DESCRIPTION))
+    assert latched == {rho1_topic, Topics.TF_STATIC, description_topic}
 
 
 def test_nodes_as_processes_through_ros2run_learn_in_one_trial_with_mu_1(tmp_path: Path) -> None:

@@ -147,4 +147,4 @@ def test_the_defaults_with_the_predator_learn_end_to_end(env, tmp_path) -> None:
         wait_until(lambda: _stored(env, namespace) >= 0.35, "rho1 learned", timeout_s=180)
         assert latched_rho1(env, namespace) == pytest.approx(0.35, abs=1e-6)
         output = _stop(launch, namespace)
-    assert output.count("process has finished cleanly") == 4, output[-3000:]
+    assert output.count("process has finished cleanly") == 5, output[-3000:]

@@ -56,6 +56,9 @@ ROS_PACKAGES = {
     "visualization_msgs",
     "tf2_msgs",
 }
+#: ROS packages a launch file starts rather than imports (amos_bringup: robot_state_publisher
+#: where it is installed).
+STARTED_PACKAGES = {"robot_state_publisher"}
 
 
 #: The repository's test rig (tests/amos_testing.py, tests/scenario_timeline.py), which some
@@ -117,7 +120,7 @@ def test_every_declared_python_library_is_imported(package: str) -> None:
 def test_every_declared_key_is_a_package_or_a_rosdep_key() -> None:
     own = set(yaml.safe_load((ROOT / "rosdep" / "amos.yaml").read_text()))
     assert own == set(OWN_KEYS.values())
-    known = ROS_PACKAGES | set(PACKAGES) | set(ROSDISTRO_KEYS.values()) | own
+    known = ROS_PACKAGES | STARTED_PACKAGES | set(PACKAGES) | set(ROSDISTRO_KEYS.values()) | own
     for package in PACKAGES:
         run, test = _declared(package)
         assert (run | test) - known == set(), package

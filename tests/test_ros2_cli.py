@@ -30,13 +30,17 @@ from ros2_cli import (
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 NODES = ("preprocess_node", "ico_node", "cpg_node", "sim_bridge_node")
+#: What the launch file and run_nodes.sh start besides: the robot's state for a viewer.
+STATE_PUBLISHER = "state_publisher"
 EXECUTABLES = {
+    "amos_description": STATE_PUBLISHER,
     "amos_preprocess": "preprocess_node",
     "amos_learning": "ico_node",
     "amos_cpg": "cpg_node",
     "amos_sim_bridge": "sim_bridge_node",
     "amos_bringup": "amos_controller",
 }
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 #: Nodes an executable makes when it is not one (the composed controller).
 NODES_PER_PROCESS = {"amos_controller": 3}
 
@@ -118,9 +122,9 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         "predator:=false",
     ]
     with background(command, env, tmp_path / "launch.log") as launch:
-        _wait_for_nodes(launch, namespace)
+        _wait_for_nodes(launch, namespace, count=len(NODES) + 1)
 
-        full_names = [f"{namespace}/{node}" for node in NODES]
+        full_names = [f"{namespace}/{node}" for node in (*NODES, STATE_PUBLISHER)]
         listed = list_until_all(env, full_names)
         for node in NODES:
             assert f"{namespace}/{node}" in listed.stdout, listed.stdout
@@ -128,6 +132,31 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         # rho1 is latched: a late `echo --once` gets the current value at once (the CLI may
         # first report "A message was lost": rho1 is republished every tick).
         assert latched_rho1(env, namespace) == 0.0
+
+        # What a viewer needs, live: the description (latched), the fixed frames (latched) and
+        # every link on /tf, each frame with the namespace as its prefix.
+        prefix = f"{namespace[1:]}/"
+        description = ros2(
+            env,
+            "topic", "echo", "--once", f"{namespace}/robot_description", "std_msgs/msg/String",
+            retries=5,
+        )  # fmt: skip
+        # The URDF's root joint: in the text whichever way the CLI quotes it.
+        assert "base_link_to_body_front" in description.stdout, description.stderr
+        static = ros2(env, "topic", "echo", "--once", "/tf_static", TF_MESSAGE, retries=5)
+        assert f"child_frame_id: {prefix}body_front" in static.stdout, static.stdout
+        assert f"frame_id: {prefix}base_link" in static.stdout, static.stdout
+
+        def has_links(result: subprocess.CompletedProcess) -> bool:
+            return f"child_frame_id: {prefix}coxa_R1" in result.stdout
+
+        tf = ros2(env, "topic", "echo", "--once", "/tf", TF_MESSAGE, retries=20, done=has_links)
+        assert has_links(tf), tf.stdout[-2000:] + tf.stderr
+        odom = ros2(
+            env, "topic", "echo", "--once", "/tf", TF_MESSAGE, retries=20,
+            done=lambda r: f"child_frame_id: {prefix}base_link" in r.stdout,
+        )  # fmt: skip
+        assert f"frame_id: {prefix}odom" in odom.stdout, odom.stdout[-2000:]
 
         # v comes once per tick: 14 Hz on the wall clock in realtime mode (rate_hz). The bounds
         # tell the tick rate from half or double it, not a timing figure.
@@ -165,7 +194,7 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         launch.signal(signal.SIGINT)  # Ctrl-C
         assert launch.wait(60) == 0, launch.output()[-3000:]
     assert wait_until_gone(_marker(namespace)) == []
-    assert launch.output().count("process has finished cleanly") == 4, launch.output()[-3000:]
+    assert launch.output().count("process has finished cleanly") == 5, launch.output()[-3000:]
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["int", "term"])
@@ -208,12 +237,12 @@ def test_run_nodes_sh_with_the_real_ros2_run_stops_all_four(
     namespace = unique_namespace("amos_cli")
     command = [str(ROOT / "scripts" / "run_nodes.sh"), "--", "-r", _marker(namespace)]
     with background(command, env, tmp_path / "run_nodes.log") as run:
-        _wait_for_nodes(run, namespace, graph=graph)
+        _wait_for_nodes(run, namespace, count=len(NODES) + 1, graph=graph)
         run.wait_for_output("running;")
         run.signal(stop_signal)  # to the script alone
         assert run.wait(60) == 0, run.output()[-3000:]
     assert wait_until_gone(_marker(namespace)) == [], run.output()[-3000:]
-    assert run.output().count(f"{signal.Signals(signal.SIGINT).name}: stopping") == 4
+    assert run.output().count(f"{signal.Signals(signal.SIGINT).name}: stopping") == 5
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["int", "term"])
@@ -303,15 +332,16 @@ def test_launch_composed_runs_the_controller_in_one_process_beside_the_bridge(
     command = ["ros2", "launch", "amos_bringup", "amos.launch.py", "composed:=true"]
     command += [f"namespace:={namespace[1:]}", "predator:=false"]
     with background(command, env, tmp_path / "launch.log") as launch:
-        _wait_for_nodes(launch, namespace, count=2)  # amos_controller and sim_bridge_node
+        # amos_controller, state_publisher and sim_bridge_node
+        _wait_for_nodes(launch, namespace, count=3)
         full_names = [f"{namespace}/{node}" for node in NODES]
         listed = list_until_all(env, full_names)
         assert all(name in listed.stdout for name in full_names), listed.stdout
-        assert len(_node_processes(namespace)) == 2
+        assert len(_node_processes(namespace)) == 3
         # The composed controller answers: v goes out once per tick.
         echo = ros2(env, "topic", "echo", "--once", f"{namespace}/learning/v", retries=5)
         assert echo.returncode == 0 and "data: 0.0" in echo.stdout, echo.stdout + echo.stderr
         launch.signal(signal.SIGINT)  # Ctrl-C
         assert launch.wait(60) == 0, launch.output()[-3000:]
     assert wait_until_gone(_marker(namespace)) == []
-    assert launch.output().count("process has finished cleanly") == 2, launch.output()[-3000:]
+    assert launch.output().count("process has finished cleanly") == 3, launch.output()[-3000:]

@@ -17,6 +17,12 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 
+  <exec_depend>amos_description</exec_depend>
+
+  <exec_depend>ament_index_python</exec_depend>
+
+  <exec_depend>robot_state_publisher</exec_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

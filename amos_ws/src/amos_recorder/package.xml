@@ -19,7 +19,9 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <exec_depend>tf2_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

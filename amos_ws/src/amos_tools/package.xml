@@ -12,6 +12,7 @@
   <exec_depend>amos_learning</exec_depend>
   <exec_depend>amos_cpg</exec_depend>
   <exec_depend>amos_sim_bridge</exec_depend>
+  <exec_depend>amos_description</exec_depend>
   <exec_depend>amos_recorder</exec_depend>
   <exec_depend>amos_hardware</exec_depend>
   <exec_depend>rclpy</exec_depend>

@@ -2,6 +2,7 @@
 [mode:=realtime|lockstep] [namespace:=amos] [predator:=true|false] [use_sim_time:=true|false]
 [composed:=false|true] [port:=/dev/ttyUSB0] [baud_rate:=1000000] [weight_file:=PATH|none]
 [params_file:=FILE] [log_level:=info] [respawn:=false|true] [rviz:=false|true]
+[state_publisher:=auto|robot_state_publisher|amos]
 
 Starts preprocess_node, ico_node and cpg_node, each with its package's params file
 (share/<pkg>/config/<pkg>.yaml), then params_file:= (a user's YAML, on top), and the robot: with
@@ -12,11 +13,19 @@ and no simulator in any process; the robot stays limp until its ~/torque_on serv
 With composed:=true the three controller nodes run in one process (amos_bringup's
 amos_controller) with the same files.
 
+The robot's state for a viewer: ``<namespace>/robot_description``, ``/tf_static`` and ``/tf``
+of every link, from robot_state_publisher where ROS 2 is installed with it, else from
+amos_description's state_publisher (the same topics, frames and QoS); state_publisher:= picks
+one by name.
+
 Every node of the graph takes its clock from ``<namespace>/clock`` (``/clock`` remapped), so
 graphs launched in different namespaces on one ROS domain run side by side without taking each
-other's time. ico_node keeps rho1 in weight_file (default $ROS_HOME/amos/<namespace>/rho1.json,
-ROS_HOME defaulting to ~/.ros), so a relaunch goes on from what was learned; weight_file:=none
-stores nothing. respawn:=true starts a node again when it dies (ico_node then restores its
+other's time; outside the default namespace every TF frame carries the prefix ``<namespace>/``
+(amos_common.names.frame_prefix), so their frames do not mix either.
+
+ico_node keeps rho1 in weight_file (default $ROS_HOME/amos/<namespace>/rho1.json, ROS_HOME
+defaulting to ~/.ros), so a relaunch goes on from what was learned; weight_file:=none stores
+nothing. respawn:=true starts a node again when it dies (ico_node then restores its
 weight); rviz:=true starts rviz2 with amos_bringup's config where rviz2 is installed. Ctrl-C
 stops them all; the hardware bridge turns torque off first.
 """
@@ -24,6 +33,8 @@ stops them all; the hardware bridge turns torque off first.
 import os
 import shutil
 
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from amos_common.names import frame_prefix
 from launch import LaunchContext, LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
@@ -38,6 +49,10 @@ CONTROLLER = (
 )
 BRIDGE = ("amos_sim_bridge", "sim_bridge_node")
 HARDWARE_BRIDGE = ("amos_hardware", "hardware_bridge_node")
+#: Who publishes the robot's state: ROS 2's robot_state_publisher, or ours (the PyPI wheels).
+ROBOT_STATE_PUBLISHER = ("robot_state_publisher", "robot_state_publisher")
+STATE_PUBLISHER = ("amos_description", "state_publisher")
+STATE_PUBLISHERS = {"robot_state_publisher": ROBOT_STATE_PUBLISHER, "amos": STATE_PUBLISHER}
 #: The three controller nodes in one process (composed:=true).
 COMPOSED = ("amos_bringup", "amos_controller")
 #: What weight_file:= takes for "store nothing" (ros2 launch refuses an empty value).
@@ -67,6 +82,9 @@ ARGUMENTS = (
     ("respawn", "false", "start a node again when it dies", _CHOICES),
     ("rviz", "false", "start rviz2 with amos_bringup's config (where rviz2 is installed)",
      _CHOICES),
+    ("state_publisher", "auto", "who publishes robot_description and TF: auto (ROS 2's "
+     "robot_state_publisher where installed, else amos), robot_state_publisher or amos",
+     {"choices": ["auto", *STATE_PUBLISHERS]}),
 )  # fmt: skip
 
 
@@ -88,10 +106,10 @@ def _graph(context: LaunchContext) -> list:
         "weight_file": "" if weight_file == NO_WEIGHT_FILE else weight_file,
     }
 
-    def node(package: str, executable: str, parameters: dict, files: tuple = ()) -> Node:
+    def node(package: str, executable: str, parameters: dict, files: tuple | None = None) -> Node:
         package_files = [
             os.path.join(FindPackageShare(p).perform(context), "config", f"{p}.yaml")
-            for p in files or (package,)
+            for p in (files if files is not None else (package,))
         ]
         user_file = [value["params_file"]] if value["params_file"] else []
         return Node(
@@ -116,15 +134,45 @@ def _graph(context: LaunchContext) -> list:
             node(package, executable, controller if executable == "ico_node" else clock_only)
             for package, executable in CONTROLLER
         ]
+    prefix = frame_prefix(namespace)
+    package, executable = chosen_state_publisher(value["state_publisher"])
+    state = {"use_sim_time": controller["use_sim_time"], "frame_prefix": prefix}
+    if package == ROBOT_STATE_PUBLISHER[0]:
+        # robot_state_publisher takes the description as a parameter; it has no params file.
+        state["robot_description"] = _description(context)
+        nodes.append(node(package, executable, state, files=()))
+    else:
+        nodes.append(node(package, executable, state))
     if hardware:
         robot = {"port": value["port"], "baud_rate": int(value["baud_rate"])}
         nodes.append(node(*HARDWARE_BRIDGE, robot))
     else:
-        simulation = {"mode": value["mode"], "scenario.enabled": value["predator"] == "true"}
+        simulation = {
+            "mode": value["mode"],
+            "scenario.enabled": value["predator"] == "true",
+            "frame_prefix": prefix,
+        }
         nodes.append(node(*BRIDGE, simulation))
     if value["rviz"] == "true":
         nodes.append(_rviz(context, namespace, controller["use_sim_time"]))
     return nodes
+
+
+def chosen_state_publisher(choice: str) -> tuple[str, str]:
+    """(package, executable) of the state publisher state_publisher:=CHOICE starts."""
+    if choice != "auto":
+        return STATE_PUBLISHERS[choice]
+    try:
+        get_package_share_directory(ROBOT_STATE_PUBLISHER[0])
+    except PackageNotFoundError:
+        return STATE_PUBLISHER
+    return ROBOT_STATE_PUBLISHER
+
+
+def _description(context: LaunchContext) -> str:
+    share = FindPackageShare(STATE_PUBLISHER[0]).perform(context)
+    with open(os.path.join(share, "urdf", "amos.urdf"), encoding="utf-8") as handle:
+        return handle.read()
 
 
 def _rviz(context: LaunchContext, namespace: str, use_sim_time: bool):

@@ -43,12 +43,13 @@ class Topics:
     CLOCK = "/clock"
     #: The predator as a visualization_msgs/Marker in the odom frame.
     PREDATOR_MARKER = "sim/predator_marker"
-    #: Standard absolute names: diagnostics (diagnostic_msgs/DiagnosticArray), TF, and the
-    #: robot description (std_msgs/String, latched) that the recording carries.
+    #: The robot description (std_msgs/String, latched), relative as robot_state_publisher's.
+    ROBOT_DESCRIPTION = "robot_description"
+    #: Standard absolute names: diagnostics (diagnostic_msgs/DiagnosticArray) and TF (several
+    #: robots share them; their frames carry a prefix, see :func:`frame_prefix`).
     DIAGNOSTICS = "/diagnostics"
     TF = "/tf"
     TF_STATIC = "/tf_static"
-    ROBOT_DESCRIPTION = "/robot_description"
 
 
 class Frames:
@@ -58,11 +59,24 @@ class Frames:
     BASE = "base_link"
 
 
+def frame_prefix(namespace: str) -> str:
+    """The prefix of every TF frame of the graph in ``namespace``, as robot_state_publisher's
+    ``frame_prefix`` puts it before each link: none for the default namespace (one robot keeps
+    the plain REP 105 names), ``<namespace>/`` for any other (``/fleet/robot1`` gives
+    ``fleet/robot1/``), so that robots side by side share /tf without sharing a frame."""
+    parts = [p for p in namespace.split("/") if p]
+    if not parts or "/" + "/".join(parts) == DEFAULT_NAMESPACE:
+        return ""
+    return "/".join(parts) + "/"
+
+
 class NodeNames:
     PREPROCESS = "preprocess_node"
     ICO = "ico_node"
     CPG = "cpg_node"
     SIM_BRIDGE = "sim_bridge_node"
+    #: robot_state_publisher's three topics from the description (amos_description).
+    STATE_PUBLISHER = "state_publisher"
     #: The real robot's bridge (amos_hardware), in the simulator's place.
     HARDWARE_BRIDGE = "hardware_bridge_node"
     RECORDER = "recorder_node"

@@ -145,9 +145,27 @@ class RobotFrames:
         return [self.joint_transform(joint) for joint in self.fixed]
 
     def moving_transforms(self, positions: Mapping[str, float]) -> list[Transform]:
-        """The transforms of the movable joints at ``positions`` (by joint name; a joint not
-        given is at 0), as robot_state_publisher publishes them on ``/tf``."""
+        """The transforms of every movable joint at ``positions`` (by joint name; a joint not
+        given is at 0)."""
         return [self.joint_transform(j, float(positions.get(j.name, 0.0))) for j in self.movable]
+
+    def given_transforms(self, positions: Mapping[str, float]) -> list[Transform]:
+        """The transforms of the movable joints that ``positions`` names, at those positions:
+        what robot_state_publisher publishes on ``/tf`` for one joint_states (a joint the
+        message leaves out is left out; a name the description lacks is ignored)."""
+        return [
+            self.joint_transform(j, float(positions[j.name]))
+            for j in self.movable
+            if j.name in positions
+        ]
+
+
+def with_prefix(transforms: Sequence[Transform], prefix: str) -> list[Transform]:
+    """``transforms`` with ``prefix`` before every frame name, as robot_state_publisher's
+    ``frame_prefix`` (empty: unchanged)."""
+    if not prefix:
+        return list(transforms)
+    return [t._replace(parent=prefix + t.parent, child=prefix + t.child) for t in transforms]
 
 
 def odometry_transform(position: Sequence[float], orientation: Sequence[float]) -> Transform:

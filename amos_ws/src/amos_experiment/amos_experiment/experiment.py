@@ -31,6 +31,7 @@ from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import DEFAULT_NAMESPACE, SCENARIO_PHASES, NodeNames, Topics
 from amos_cpg.cpg import DEFAULT_PROFILE
 from amos_cpg.patterns import DEFAULT_PATTERN
+from amos_description.state_publisher_node import StatePublisherNode
 from amos_learning.ico import DEFAULT_MU
 from amos_recorder.recorder_node import RecorderNode
 from amos_recorder.recording import COLUMNS
@@ -45,8 +46,10 @@ from amos_experiment.node_launch import COMPOSED_CONTROLLER, merged_parameters
 
 #: The graph's nodes, in the order they start (the simulation, which owns the tick, last).
 EXECUTABLES = (NodeNames.PREPROCESS, NodeNames.ICO, NodeNames.CPG, NodeNames.SIM_BRIDGE)
-#: What the recorder must hear from the controller before the simulation may start.
+#: What the recorder must hear from the controller and the state publisher before the
+#: simulation may start.
 CONTROLLER_TOPICS = (Topics.CS, Topics.US, Topics.RHO1, Topics.V, Topics.JOINT_COMMANDS)
+STATE_TOPICS = (Topics.ROBOT_DESCRIPTION, Topics.TF_STATIC, Topics.TF)
 #: Progress is printed at each attack change and at least this often (simulated seconds).
 PROGRESS_EVERY_S = 10.0
 
@@ -281,8 +284,13 @@ def run(
     recorder = _make_node(
         RecorderNode, context, config.namespace, {"out_dir": str(out_dir), "use_sim_time": True}
     )
+    # The robot's frames for the recording (and a viewer), as robot_state_publisher gives them.
+    state_publisher = _make_node(
+        StatePublisherNode, context, config.namespace, {"use_sim_time": True}
+    )
     executor.add_node(recorder)
-    nodes: list[Any] = []
+    executor.add_node(state_publisher)
+    nodes: list[Any] = [state_publisher]
     processes: dict[str, subprocess.Popen] = {}
     supervisor = Supervisor(recorder, processes, config, out_dir)
     try:
@@ -326,15 +334,20 @@ def _start_graph(
     parameters = config.node_parameters(out_dir)
     controller, bridge = EXECUTABLES[:-1], EXECUTABLES[-1:]
     if in_process:
-        nodes += _start_in_process(context, config, parameters, controller)
-        for node in nodes:
+        started = _start_in_process(context, config, parameters, controller)
+        for node in started:
             executor.add_node(node)
+        nodes += started
     elif config.composed:
         processes.update(_start_processes(config, parameters, out_dir, (COMPOSED_CONTROLLER,)))
     else:
         processes.update(_start_processes(config, parameters, out_dir, controller))
     _wait_for_publishers(
-        executor, recorder, CONTROLLER_TOPICS, config.discovery_timeout_s, stop_signal
+        executor,
+        recorder,
+        CONTROLLER_TOPICS + STATE_TOPICS,
+        config.discovery_timeout_s,
+        stop_signal,
     )
     if in_process:
         nodes += _start_in_process(context, config, parameters, bridge)

@@ -72,7 +72,13 @@ def read_frames(run_dir: Path) -> RecordedFrames:
     if not by_time:
         raise ValueError(f"{run_dir / BAG_FOLDER} holds no /tf")
     times = sorted(by_time)
-    return RecordedFrames(static, times, [by_time[t] for t in times], speaker)
+    # As a viewer's TF buffer: each frame keeps its newest transform until a newer one comes
+    # (odom -> base_link and the links arrive in separate messages, from two publishers).
+    moving, newest = [], {}
+    for tick in times:
+        newest = {**newest, **by_time[tick]}
+        moving.append(newest)
+    return RecordedFrames(static, times, moving, speaker)
 
 
 def positions_in(edges: Mapping[str, Edge], root: str = Frames.ODOM) -> dict[str, np.ndarray]:

@@ -1,19 +1,16 @@
 """The recording as a rosbag2 bag: ``bag/metadata.yaml`` and one MCAP file, written with
 ``rosbags`` (which knows the Jazzy message types, tf2_msgs included, without ROS installed).
 
-Messages the graph published are stored as the CDR bytes that arrived; messages the recorder
-makes itself (TF, the robot description) are serialized by rosbags' Jazzy typestore. Every
-topic's offered QoS goes into metadata.yaml, so that ``ros2 bag play`` offers it again: the
-latched ρ1 and /tf_static stay latched on replay.
+Messages are stored as the CDR bytes that arrived. Every topic's offered QoS goes into
+metadata.yaml, so that ``ros2 bag play`` offers it again: the latched ρ1, robot_description and
+/tf_static stay latched on replay.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from amos_description.frames import Transform
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime as RosbagsTime
@@ -70,51 +67,15 @@ class BagWriter:
         self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
         self._connections: dict[str, Any] = {}
-        self._types: dict[str, str] = {}
 
     def add_topic(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
         self._connections[topic] = self._writer.add_connection(
             topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[bag_qos(qos)]
         )
-        self._types[topic] = msgtype
 
     def write(self, topic: str, stamp_ns: int, data: bytes | memoryview) -> None:
         """Write serialized (CDR) ``data`` received on ``topic``."""
         self._writer.write(self._connections[topic], stamp_ns, data)
 
-    def write_message(self, topic: str, stamp_ns: int, message: Any) -> None:
-        """Serialize a rosbags message object (see :func:`transforms_message`) and write it."""
-        data = TYPESTORE.serialize_cdr(message, self._types[topic])
-        self._writer.write(self._connections[topic], stamp_ns, data)
-
     def close(self) -> None:
         self._writer.close()
-
-
-_T = TYPESTORE.types
-
-
-def _time(stamp_ns: int) -> Any:
-    return _T["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
-
-
-def transforms_message(transforms: Iterable[Transform], stamp_ns: int) -> Any:
-    """A tf2_msgs/TFMessage (rosbags object) of ``transforms``, all stamped ``stamp_ns``."""
-    stamp = _time(stamp_ns)
-    stamped = [
-        _T["geometry_msgs/msg/TransformStamped"](
-            header=_T["std_msgs/msg/Header"](stamp=stamp, frame_id=t.parent),
-            child_frame_id=t.child,
-            transform=_T["geometry_msgs/msg/Transform"](
-                translation=_T["geometry_msgs/msg/Vector3"](*t.translation),
-                rotation=_T["geometry_msgs/msg/Quaternion"](*t.rotation),
-            ),
-        )
-        for t in transforms
-    ]
-    return _T["tf2_msgs/msg/TFMessage"](transforms=stamped)
-
-
-def string_message(text: str) -> Any:
-    """A std_msgs/String (rosbags object)."""
-    return _T["std_msgs/msg/String"](data=text)

@@ -1,9 +1,9 @@
 """recorder_node: records every topic of the graph to a rosbag2 bag and one row per tick to a table.
 
-Besides the graph's own topics the bag carries what a viewer (Foxglove's 3D panel, RViz through
-``ros2 bag play``) needs to show the robot walking: ``/robot_description`` and ``/tf_static``
-(latched, once) and ``/tf`` (``odom`` -> ``base_link`` from the odometry, every link from
-joint_states, as robot_state_publisher would publish them).
+Among the graph's topics are those a viewer (Foxglove's 3D panel, RViz through ``ros2 bag
+play``) needs to show the robot walking, recorded live like the rest: ``robot_description`` and
+``/tf_static`` (latched) and ``/tf`` (``odom`` -> ``base_link`` from the simulator, every link
+from the state publisher), so a recorder that is killed keeps what it has written.
 """
 
 from __future__ import annotations
@@ -27,11 +27,9 @@ from amos_common.names import (
     decode_scenario,
 )
 from amos_common.parameters import ParamSpec, ValidatedParameters
-from amos_common.qos import LATCHED_QOS, TICK_QOS
+from amos_common.qos import LATCHED_QOS, TF_QOS, TICK_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_description.frames import RobotFrames, odometry_transform
 from amos_description.geometry import yaw_of
-from amos_description.robot_model import URDF_PATH
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -39,16 +37,11 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32, Float32MultiArray
+from std_msgs.msg import Float32, Float32MultiArray, String
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
-from amos_recorder.bag import (
-    BAG_FOLDER,
-    BagWriter,
-    string_message,
-    transforms_message,
-    type_name,
-)
+from amos_recorder.bag import BAG_FOLDER, BagWriter, type_name
 from amos_recorder.recording import TickTable, scenario_columns
 
 #: Every topic of the graph: relative name -> (type, QoS). /clock comes first: the bridge
@@ -73,13 +66,10 @@ RECORDED_TOPICS: dict[str, tuple[type, Any]] = {
     Topics.OBSTACLE_DISTANCE: (Float32, TICK_QOS),
     Topics.PREDATOR_MARKER: (Marker, TICK_QOS),
     Topics.DIAGNOSTICS: (DiagnosticArray, QoSProfile(depth=100)),
-}
-#: What the recorder adds to the bag itself: topic -> (type, offered QoS). /tf_static and the
-#: robot description are latched, as tf2 and robot_state_publisher offer them.
-MADE_TOPICS: dict[str, tuple[str, QoSProfile]] = {
-    Topics.ROBOT_DESCRIPTION: ("std_msgs/msg/String", LATCHED_QOS),
-    Topics.TF_STATIC: ("tf2_msgs/msg/TFMessage", LATCHED_QOS),
-    Topics.TF: ("tf2_msgs/msg/TFMessage", QoSProfile(depth=100)),
+    # Latched as robot_state_publisher and tf2 offer them, so they stay latched on replay.
+    Topics.ROBOT_DESCRIPTION: (String, LATCHED_QOS),
+    Topics.TF_STATIC: (TFMessage, LATCHED_QOS),
+    Topics.TF: (TFMessage, TF_QOS),
 }
 _FLOAT_COLUMNS = {
     Topics.AW: "aw_raw",
@@ -116,15 +106,6 @@ def _cdr_clock(data: bytes) -> tuple[int, int]:
         return _TIME.unpack_from(data, 4)
     clock = deserialize_message(data, Clock).clock
     return clock.sec, clock.nanosec
-
-
-def _cdr_header_stamp_ns(data: bytes) -> int | None:
-    """header.stamp (ns) of a message that begins with a std_msgs/Header (e.g. Odometry,
-    JointState), from the serialized message."""
-    if data[:2] == _CDR_LE and len(data) >= 12:
-        sec, nanosec = _TIME.unpack_from(data, 4)
-        return sec * 1_000_000_000 + nanosec
-    return None
 
 
 def _cdr_odom_pose(data: bytes) -> tuple[float, float, float, float, float, float, float, float]:
@@ -179,11 +160,6 @@ class RecorderNode(Node):
         self._tick_ns = 0
         self._last_pose: tuple[float, float, float] | None = None
         self.messages = 0
-        self._frames = RobotFrames.from_urdf(URDF_PATH)
-        # What /tf is made of, kept until close: making TF on the hot path would slow the
-        # recorder enough to fall behind the lockstep graph.
-        self._poses: list[tuple[int, tuple[float, ...]]] = []
-        self._joint_states: list[tuple[int, bytes]] = []
         self._bag: BagWriter | None = None
         out_dir = self.params["out_dir"]
         if out_dir:
@@ -210,14 +186,7 @@ class RecorderNode(Node):
             shutil.rmtree(previous, ignore_errors=True)
             path.replace(previous)
             self.get_logger().info(f"kept the earlier bag as {previous}")
-        bag = BagWriter(path)
-        for topic, (msgtype, qos) in MADE_TOPICS.items():
-            bag.add_topic(topic, msgtype, qos)
-        bag.write_message(Topics.ROBOT_DESCRIPTION, 0, string_message(URDF_PATH.read_text()))
-        bag.write_message(
-            Topics.TF_STATIC, 0, transforms_message(self._frames.static_transforms(), 0)
-        )
-        return bag
+        return BagWriter(path)
 
     def _report(self) -> Report:
         report = Report(values={"ticks": self.ticks, "messages": self.messages})
@@ -244,12 +213,7 @@ class RecorderNode(Node):
                 answered = command.header.stamp.sec + command.header.stamp.nanosec * 1e-9
                 self.table.answer(answered, m_tc=command.position[_TC_INDEX])
         elif topic == Topics.ODOM:
-            pose = _cdr_odom_pose(data)
-            self._on_odom(*pose)
-            if self._bag is not None:  # for /tf at close; without a bag it would only grow
-                self._poses.append((_cdr_header_stamp_ns(data) or stamp, pose[1:8]))
-        elif topic == Topics.JOINT_STATES and self._bag is not None:
-            self._joint_states.append((_cdr_header_stamp_ns(data) or stamp, bytes(data)))
+            self._on_odom(*_cdr_odom_pose(data))
         elif topic == Topics.SCENARIO:
             self._on_scenario(deserialize_message(data, Float32MultiArray).data)
         if self._bag is not None:
@@ -298,20 +262,8 @@ class RecorderNode(Node):
         if self.params["out_dir"]:
             self.table.write_csv(Path(self.params["out_dir"]) / "timeseries.csv")
         if self._bag is not None:
-            self._write_tf()
             self._bag.close()
             self._bag = None
-
-    def _write_tf(self) -> None:
-        """/tf of the whole run: odom -> base_link from each odometry, every link from each
-        joint_states (robot_state_publisher's transforms), stamped with their tick."""
-        for stamp, pose in self._poses:
-            tf = odometry_transform(pose[:3], pose[3:])
-            self._bag.write_message(Topics.TF, stamp, transforms_message([tf], stamp))
-        for stamp, data in self._joint_states:
-            states = deserialize_message(data, JointState)
-            links = self._frames.moving_transforms(dict(zip(states.name, states.position)))
-            self._bag.write_message(Topics.TF, stamp, transforms_message(links, stamp))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -4,8 +4,10 @@ from pathlib import Path
 import pytest
 from amos_common.qos import LATCHED_QOS, TICK_QOS
 from amos_description.frames import Transform
-from amos_recorder.bag import BagWriter, transforms_message
+from amos_description.tf_message import tf_message
+from amos_recorder.bag import BagWriter
 from amos_recorder.recording import COLUMNS, TickTable, read_csv
+from builtin_interfaces.msg import Time
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float32
@@ -55,14 +57,14 @@ def test_unknown_column_is_refused() -> None:
         TickTable().update(speed=1.0)
 
 
-def test_bag_holds_received_and_made_messages_with_their_qos(tmp_path: Path) -> None:
-    """A rosbag2 bag read back with rosbags' own reader: metadata, QoS, both kinds of data."""
+def test_bag_holds_received_messages_with_their_qos(tmp_path: Path) -> None:
+    """A rosbag2 bag read back with rosbags' own reader: metadata, QoS, the messages."""
     bag = BagWriter(tmp_path / "bag")
     bag.add_topic("/amos/learning/rho1", "std_msgs/msg/Float32", LATCHED_QOS)
     bag.add_topic("/tf", "tf2_msgs/msg/TFMessage", TICK_QOS)
     bag.write("/amos/learning/rho1", 5, serialize_message(Float32(data=0.35)))
     tf = Transform("odom", "base_link", (1.0, 2.0, 0.125), (0.0, 0.0, 0.6, 0.8))
-    bag.write_message("/tf", 7, transforms_message([tf], 7_000_000_123))
+    bag.write("/tf", 7, serialize_message(tf_message([tf], Time(sec=7, nanosec=123))))
     bag.close()
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
     assert len(list((tmp_path / "bag").glob("*.mcap"))) == 1
@@ -76,8 +78,8 @@ def test_bag_holds_received_and_made_messages_with_their_qos(tmp_path: Path) -> 
     assert qos["/tf"][0].durability.name == "VOLATILE"
     stamp, rho1 = messages["/amos/learning/rho1"]
     assert stamp == 5 and rho1.data == pytest.approx(0.35)  # float32 of 0.35
-    stamp, tf_message = messages["/tf"]
-    (stamped,) = tf_message.transforms
+    stamp, received = messages["/tf"]
+    (stamped,) = received.transforms
     assert stamp == 7
     assert (stamped.header.stamp.sec, stamped.header.stamp.nanosec) == (7, 123)
     assert (stamped.header.frame_id, stamped.child_frame_id) == ("odom", "base_link")

@@ -39,26 +39,22 @@ from amos_common.names import (
     encode_scenario,
 )
 from amos_common.parameters import ParamSpec, ValidatedParameters, config_of, specs_of
-from amos_common.qos import TICK_QOS
+from amos_common.qos import TF_QOS, TICK_QOS
 from amos_common.robot import JOINT_NAMES, SENSOR_LABELS
-from amos_description.frames import odometry_transform, twist_in_child_frame
+from amos_description.frames import odometry_transform, twist_in_child_frame, with_prefix
 from amos_description.robot_model import SPRING_JOINT_NAMES
+from amos_description.tf_message import tf_message
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray, MultiArrayDimension
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker
 
 from amos_sim_bridge.simulation import AmosSimulation, ScenarioConfig, SimConfig
 from amos_sim_bridge.world import DEFAULT_WORLD, WORLDS
-
-try:  # tf2_msgs comes with a ROS 2 installation, not with the PyPI wheels
-    from geometry_msgs.msg import TransformStamped
-    from tf2_msgs.msg import TFMessage
-except ImportError:
-    TFMessage = None
 
 MODES = ("realtime", "lockstep")
 #: How often the lockstep watchdog and the start-up check run (wall clock).
@@ -123,6 +119,14 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "lockstep: before the first tick, wait until the controller chain is in the graph",
         read_only=True,
     ),
+    ParamSpec(
+        "frame_prefix",
+        "",
+        "put before the names of odom, base_link and the predator marker's frame, as "
+        "robot_state_publisher's frame_prefix (the launch file gives '<namespace>/' outside "
+        "the default namespace)",
+        read_only=True,
+    ),
     ParamSpec("scenario.enabled", True, "run the predator scenario", read_only=True),
     *specs_of(ScenarioConfig, "scenario", read_only=True),
 )
@@ -176,7 +180,9 @@ class SimBridgeNode(Node):
             else None
         )
         # odom -> base_link, as a ROS driver publishes it; robot_state_publisher adds the links.
-        self._tf_pub = self.create_publisher(TFMessage, Topics.TF, 100) if TFMessage else None
+        self._tf_pub = self.create_publisher(TFMessage, Topics.TF, TF_QOS)
+        self._frame_prefix = prefix = self.params["frame_prefix"]
+        self._odom_frame, self._base_frame = prefix + Frames.ODOM, prefix + Frames.BASE
         self._diagnostics = DiagnosticsPublisher(self, self._report, timer=False)
         self._command_sub = self.create_subscription(
             JointState, Topics.JOINT_COMMANDS, self._on_command, TICK_QOS
@@ -365,8 +371,8 @@ class SimBridgeNode(Node):
         linear, angular = twist_in_child_frame(quat, *self.sim.body_twist())
         odom = Odometry()
         odom.header.stamp = stamp
-        odom.header.frame_id = Frames.ODOM
-        odom.child_frame_id = Frames.BASE
+        odom.header.frame_id = self._odom_frame
+        odom.child_frame_id = self._base_frame
         pose = odom.pose.pose
         pose.position.x, pose.position.y, pose.position.z = (float(v) for v in xyz)
         o = pose.orientation
@@ -375,8 +381,8 @@ class SimBridgeNode(Node):
         twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
         twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
         self._odom_pub.publish(odom)
-        if self._tf_pub is not None:
-            self._publish_tf(stamp, xyz, quat)
+        odom_tf = with_prefix([odometry_transform(xyz, quat)], self._frame_prefix)
+        self._tf_pub.publish(tf_message(odom_tf, stamp))
         if self._marker_pub is not None:
             self._marker_pub.publish(self._predator_marker(stamp, status))
 
@@ -401,23 +407,12 @@ class SimBridgeNode(Node):
         self._aw_pub.publish(Float32(data=float(reading.aw)))
         self._ir7_pub.publish(Float32(data=float(reading.ir7)))
 
-    def _publish_tf(self, stamp: Time, xyz: np.ndarray, quat: np.ndarray) -> None:
-        transform = odometry_transform(xyz, quat)
-        message = TransformStamped()
-        message.header.stamp = stamp
-        message.header.frame_id = transform.parent
-        message.child_frame_id = transform.child
-        t, r = message.transform.translation, message.transform.rotation
-        t.x, t.y, t.z = transform.translation
-        r.x, r.y, r.z, r.w = transform.rotation
-        self._tf_pub.publish(TFMessage(transforms=[message]))
-
     def _predator_marker(self, stamp: Time, status: Any) -> Marker:
         """The speaker as a cylinder in the odom frame: red while its sound is on."""
         config = self.sim.scenario_config
         marker = Marker()
         marker.header.stamp = stamp
-        marker.header.frame_id = Frames.ODOM
+        marker.header.frame_id = self._odom_frame
         marker.ns = "predator"
         marker.id = 0
         marker.type = Marker.CYLINDER

@@ -16,6 +16,7 @@
     stop_when_finished: true  # stop ticking once the predator scenario has finished
     lockstep_min_subscribers: 1  # lockstep: before the first tick, wait for this many subscribers of the sensors (e.g. 2 = the preprocessing and a recorder) (read-only)
     lockstep_wait_for_controller: true  # lockstep: before the first tick, wait until the controller chain is in the graph (read-only)
+    frame_prefix: ''  # put before the names of odom, base_link and the predator marker's frame, as robot_state_publisher's frame_prefix (the launch file gives '<namespace>/' outside the default namespace) (read-only)
     scenario.enabled: true  # run the predator scenario (read-only)
     scenario.attacks: 6  # number of attacks (read-only)
     scenario.tones_hz: [300.0]  # tone of each attack, cycled when shorter than attacks [Hz] (read-only)

@@ -39,6 +39,7 @@ class NodeParameters:
 def nodes() -> list[NodeParameters]:
     """Every node of the graph with its declared parameters, in the order of the data flow."""
     from amos_cpg import cpg_node
+    from amos_description import state_publisher_node
     from amos_hardware import hardware_bridge_node
     from amos_learning import ico_node
     from amos_preprocess import preprocess_node
@@ -52,6 +53,7 @@ def nodes() -> list[NodeParameters]:
             ("amos_learning", "ico_node", ico_node),
             ("amos_cpg", "cpg_node", cpg_node),
             ("amos_sim_bridge", "sim_bridge_node", sim_bridge_node),
+            ("amos_description", "state_publisher", state_publisher_node),
             ("amos_recorder", "recorder_node", recorder_node),
             ("amos_hardware", "hardware_bridge_node", hardware_bridge_node),
         )
