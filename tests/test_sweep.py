@@ -6,7 +6,17 @@ import json
 from pathlib import Path
 
 import pytest
-from amos_studies.sweep import Grid, Progress, main, read_csv, run_sweep, spread, summarise
+from amos_studies.sweep import (
+    Grid,
+    Progress,
+    main,
+    make_row,
+    read_csv,
+    run_failure,
+    run_sweep,
+    spread,
+    summarise,
+)
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -122,6 +132,23 @@ def test_a_grid_is_every_point_times_every_seed_with_stable_unique_ids() -> None
     assert config.bridge_parameters["scenario.protocol"] == "delay"
     with pytest.raises(ValueError, match="unknown sweep dimension"):
         Grid(dimensions={"learning_rate": [1]}).runs()
+
+
+def test_a_run_with_a_gap_in_its_recording_fails_and_is_repeated_on_resume() -> None:
+    """A run whose metrics say ticks are missing is a failed row (so summaries leave it out
+    and a resumed sweep runs it again: only ``ok`` rows are kept), as is a run that exited
+    with an error or wrote no metrics; a whole recording is ok."""
+    whole = {"ticks_missing": 0, "attacks": []}
+    assert run_failure(0, whole, lambda: "") is None
+    gap = run_failure(0, {**whole, "ticks_missing": 3}, lambda: "")
+    assert gap == "recording incomplete: 3 ticks missing"
+    assert run_failure(1, whole, lambda: "Traceback ...") == (
+        "exit status 1: Traceback ... (see run.log)"
+    )
+    assert run_failure(0, None, lambda: "no metrics").startswith("exit status 0: no metrics")
+    spec = Grid(dimensions={"mu": [0.35]}, seeds=[7]).runs()[0]
+    row = make_row(spec, {**whole, "ticks_missing": 3}, gap, 1.0)
+    assert row["status"] == "failed" and row["error"] == gap
 
 
 def test_the_interval_holds_the_central_95_percent_of_seeds() -> None:

@@ -254,14 +254,24 @@ def run_one(spec_data: dict[str, Any], run_dir: str) -> dict[str, Any]:
             _RUNNING.discard(process)
     metrics_path = folder / "metrics.json"
     metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else None
-    if error is None and (code != 0 or metrics is None):
-        error = f"exit status {code}: {_last_lines(folder / 'run.log')} (see run.log)"
-    if error is None and metrics.get("ticks_missing", 0) > 0:
-        error = f"recording incomplete: {metrics['ticks_missing']} ticks missing"
+    if error is None:
+        error = run_failure(code, metrics, lambda: _last_lines(folder / "run.log"))
     row = make_row(spec, metrics, error, time.monotonic() - started)
     row.update(domain=domain, started_at=round(started_at, 3), finished_at=round(time.time(), 3))
     (folder / "result.json").write_text(json.dumps(row, indent=2) + "\n")
     return row
+
+
+def run_failure(
+    code: int | None, metrics: dict[str, Any] | None, log_tail: Callable[[], str]
+) -> str | None:
+    """Why a finished run does not count (None: it does): it failed (exit status, no
+    metrics), or its recording has a gap, whose ticks would be missing from every figure."""
+    if code != 0 or metrics is None:
+        return f"exit status {code}: {log_tail()} (see run.log)"
+    if metrics.get("ticks_missing", 0) > 0:
+        return f"recording incomplete: {metrics['ticks_missing']} ticks missing"
+    return None
 
 
 def make_row(
