@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 from amos_common import lifecycle
 from amos_common.names import NodeNames
+from amos_common.robot import JOINT_NAMES
 from amos_experiment.experiment import ExperimentConfig, run
 from amos_experiment.node_launch import node_command, start_node, stop_nodes
 from amos_testing import ROOT, skip_or_fail, stack_dump
@@ -126,6 +127,34 @@ def _wait_for_log(path: Path, text: str, count: int, timeout_s: float = 60.0) ->
         time.sleep(0.1)
 
 
+#: Run on the robot's host: the servo positions (rad, by joint) of the newest of a second of
+#: joint_states (14 ticks), as JSON.
+_POSTURE_PROBE = """
+import json, sys, rclpy
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node("posture_probe")
+got = []
+node.create_subscription(JointState, sys.argv[1], got.append, 10)
+while len(got) < 14:
+    rclpy.spin_once(node, timeout_sec=1.0)
+print(json.dumps(dict(zip(got[-1].name, got[-1].position))))
+"""
+
+
+def _posture_on(two_hosts: Hosts, namespace: str) -> dict[str, float]:
+    probe = two_hosts.on(two_hosts.robot, sys.executable, "-c", _POSTURE_PROBE)
+    done = subprocess.run(
+        [*probe, f"{namespace}/joint_states"],
+        env=two_hosts.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts, tmp_path):
     namespace = f"/cut_{tmp_path.name}"
     env = two_hosts.env()
@@ -147,6 +176,13 @@ def test_cut_link_makes_the_robot_hold_a_safe_posture_until_it_returns(two_hosts
         _wait_for_log(bridge_log, walk, 1)  # the controller across the link drives it
         _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "down")
         _wait_for_log(bridge_log, hold, 2)  # link cut: commands stop, the robot stands
+        # Measured on the robot's side while the link is down, a second after the hold began:
+        # every servo at the standing posture (all 0). 0.05 rad: the servos (2 rad/s) are home
+        # within 0.3 s of the hold, and gravity's sag under them is a few hundredths of a
+        # radian (as in test_sim_bridge_node's return to standing); walking swings 0.3 rad.
+        posture = _posture_on(two_hosts, namespace)
+        servos = {name: posture[name] for name in JOINT_NAMES}
+        assert max(abs(q) for q in servos.values()) < 0.05, servos
         _ip("-n", two_hosts.robot, "link", "set", two_hosts.robot_link, "up")
         _ip("-n", two_hosts.robot, "route", "replace", "224.0.0.0/4", "dev", two_hosts.robot_link)
         _wait_for_log(bridge_log, walk, 2, timeout_s=120)  # link back: it walks again
