@@ -200,3 +200,77 @@ def test_bad_joint_states_are_refused_with_a_warning_and_the_next_good_one_is_pu
     assert publisher._events.total.get("joint_states_refused", 0) == 2
     log = capfd.readouterr().err
     assert "joint_states refused (2 names but 1 positions)" in log, log
+
+
+def _installed(package: str) -> bool:
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        get_package_share_directory(package)
+    except PackageNotFoundError:
+        return False
+    return True
+
+
+#: Ours everywhere; ROS 2's robot_state_publisher too where it is installed (a Jazzy machine):
+#: the launch file starts whichever is there, so both must give the same topics.
+PUBLISHERS = [("amos_description", "state_publisher")] + (
+    [("robot_state_publisher", "robot_state_publisher")]
+    if _installed("robot_state_publisher")
+    else []
+)
+
+
+@pytest.mark.parametrize(("package", "executable"), PUBLISHERS, ids=[p for p, _ in PUBLISHERS])
+def test_either_state_publisher_gives_the_descriptions_frames_with_the_same_qos(
+    graph, node_processes, tmp_path, package, executable
+) -> None:
+    """Started as its own process, as the launch file starts it, with the URDF (a parameter
+    for robot_state_publisher) and a prefix: /tf_static holds the fixed joints, /tf one frame
+    per movable joint that a joint_states names, all prefixed, with the QoS of the others."""
+    import yaml
+    from amos_description.frames import RobotFrames
+
+    prefix = "rb7/"
+    parameters = tmp_path / "state.yaml"
+    values = {"frame_prefix": prefix}
+    if package == "robot_state_publisher":
+        values["robot_description"] = URDF_PATH.read_text(encoding="utf-8")
+    parameters.write_text(yaml.safe_dump({"/**": {"ros__parameters": values}}))
+    node_processes(
+        package,
+        executable,
+        "-r",
+        f"__ns:={graph.namespace}",
+        "-r",
+        f"__node:=state_{package}",
+        "--params-file",
+        str(parameters),
+    )
+    probe = graph.probe()
+    tf = probe.record(Topics.TF, TFMessage, TF_QOS)
+    static = probe.record(Topics.TF_STATIC, TFMessage, LATCHED_QOS)
+    states = probe.publisher(Topics.JOINT_STATES, JointState)
+    probe.wait_for_subscribers(Topics.JOINT_STATES, timeout_s=60)
+    frames = RobotFrames.from_urdf(URDF_PATH)
+    names = list(frames.movable_names)
+    states.publish(_joint_states(names, [0.1] * len(names), sec=3))
+    graph.spin_until(lambda: tf and static, timeout_s=60)
+
+    fixed = {(prefix + t.parent, prefix + t.child) for t in frames.static_transforms()}
+    assert {(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms} == fixed
+    movable = {(prefix + t.parent, prefix + t.child) for t in frames.moving_transforms({})}
+    assert {(t.header.frame_id, t.child_frame_id) for t in tf[0].transforms} == movable
+    assert {_stamp(t) for t in tf[0].transforms} == {(3, 500)}
+    durability = {
+        topic: {
+            i.qos_profile.durability
+            for i in probe.get_publishers_info_by_topic(topic)
+            if i.node_name == f"state_{package}"
+        }
+        for topic in (Topics.TF_STATIC, Topics.TF)
+    }
+    assert durability == {
+        Topics.TF_STATIC: {DurabilityPolicy.TRANSIENT_LOCAL},
+        Topics.TF: {DurabilityPolicy.VOLATILE},
+    }
