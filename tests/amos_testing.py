@@ -33,6 +33,9 @@ from std_msgs.msg import Float32
 
 #: The repository root (scripts/, the README).
 ROOT = Path(__file__).resolve().parents[1]
+#: Upstream ROS 2 packages that amos_ws/src holds only because the PyPI wheels lack them
+#: (built there on the wheels, skipped on a sourced Jazzy): in the workspace, not the project.
+UPSTREAM_PACKAGES = frozenset({"tf2_msgs"})
 
 _counter = itertools.count()
 

@@ -19,11 +19,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from amos_testing import ROOT
+from amos_testing import ROOT, UPSTREAM_PACKAGES
 
 SRC = ROOT / "amos_ws" / "src"
-#: Every package of the workspace: an import of one of these names is an import of the project.
-PROJECT = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
+#: Every package of the project (the workspace's, less the upstream ones it rebuilds, such as
+#: tf2_msgs): an import of one of these names is an import of the project.
+PROJECT = sorted(
+    p.name
+    for p in SRC.iterdir()
+    if (p / "package.xml").is_file() and p.name not in UPSTREAM_PACKAGES
+)
 CONTROLLER = ("amos_preprocess", "amos_learning", "amos_cpg")
 SIMULATOR = "amos_sim_bridge"
 #: What the simulator is made of outside the project: loading either is loading the simulator.

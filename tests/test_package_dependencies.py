@@ -16,10 +16,15 @@ from pathlib import Path
 
 import pytest
 import yaml
-from amos_testing import ROOT
+from amos_testing import ROOT, UPSTREAM_PACKAGES
 
 SRC = ROOT / "amos_ws" / "src"
-PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
+#: The project's packages; the upstream ones the workspace rebuilds (tf2_msgs) are ROS packages.
+PACKAGES = sorted(
+    p.name
+    for p in SRC.iterdir()
+    if (p / "package.xml").is_file() and p.name not in UPSTREAM_PACKAGES
+)
 #: Python import name -> rosdep key, as rosdistro's python.yaml spells them.
 ROSDISTRO_KEYS = {
     "numpy": "python3-numpy",
