@@ -145,13 +145,55 @@ fi
 set +u
 source "$AMOS_VENV/bin/activate"
 set -u
-src_stamp=$( (cd "$AMOS_WS/src" && find . -type f ! -path '*/__pycache__/*' ! -name '*.pyc' \
-  -print0 | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)
+# 2a. tf2_msgs: upstream Jazzy's interface package, which the PyPI wheels lack, generated here
+# with the wheels' rosidl (C, C++ and Python type support: about a minute on 2 cores). It is built
+# on its own, only when its sources, the hook below or the requirements changed; the Python
+# packages' build (2b) never touches it. A sourced Jazzy has its own tf2_msgs: there it is never
+# built, and a copy built on the wheels before goes (it would shadow the system's).
+tf2_build="$AMOS_WS/build/tf2_msgs" tf2_install="$AMOS_INSTALL/tf2_msgs"
+if [ "$mode" = system ]; then
+  if [ -e "$tf2_build" ] || [ -e "$tf2_install" ]; then
+    step "removing the workspace's tf2_msgs built on the wheels (the sourced Jazzy has it)"
+    rm -rf "${tf2_build:?}" "${tf2_install:?}"
+  fi
+else
+  # The wheels' CMake files name the Python and numpy headers of the manylinux build that made
+  # them; this hook points them at the .venv's Python at configure time (nothing is written
+  # outside the build).
+  tf2_hook="$AMOS_ROOT/scripts/lib/wheel_include_dirs.cmake"
+  tf2_stamp=$( { (cd "$AMOS_WS/src/tf2_msgs" && find . -type f ! -name '*.md' -print0 | sort -z | xargs -0 sha256sum)
+                 sha256sum "$tf2_hook"; echo "$req_stamp"; } | sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$tf2_build/.amos-build" 2>/dev/null)" != "$tf2_stamp" ] \
+     || [ ! -f "$tf2_install/share/tf2_msgs/package.xml" ]; then
+    for tool in cmake cc c++; do
+      command -v "$tool" >/dev/null 2>&1 \
+        || fail "tf2_msgs" "no $tool: building tf2_msgs on the wheels needs CMake and a C/C++ compiler (apt-get install cmake g++)"
+    done
+    step "colcon build of tf2_msgs (the wheels lack it; once, about a minute)"
+    rm -rf "${tf2_build:?}" "${tf2_install:?}"
+    started=$SECONDS
+    # The wheels' ament index (which type supports there are) is read through AMENT_PREFIX_PATH.
+    (cd "$AMOS_WS" && export AMENT_PREFIX_PATH="$AMOS_VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" \
+       && colcon --log-base log build --packages-select tf2_msgs \
+       --event-handlers console_cohesion- summary+ \
+       --cmake-args -DCMAKE_PROJECT_INCLUDE="$tf2_hook" -DBUILD_TESTING=OFF \
+       > "$AMOS_WS/colcon-build-tf2_msgs.log" 2>&1) \
+      || { tail -n 40 "$AMOS_WS/colcon-build-tf2_msgs.log" >&2; fail "tf2_msgs" "see amos_ws/colcon-build-tf2_msgs.log"; }
+    echo "$tf2_stamp" > "$tf2_build/.amos-build"
+    step "tf2_msgs built in $((SECONDS - started)) s"
+  else
+    step "tf2_msgs build up to date"
+  fi
+fi
+# 2b. The Python packages (tf2_msgs left out: built above, or the sourced Jazzy's).
+src_stamp=$( (cd "$AMOS_WS/src" && find . -path ./tf2_msgs -prune -o -type f ! -path '*/__pycache__/*' \
+  ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)
 src_stamp="$src_stamp-$req_stamp"
 if [ "$(cat "$AMOS_WS/.amos-build" 2>/dev/null)" != "$src_stamp" ] || [ ! -f "$AMOS_INSTALL/setup.bash" ]; then
   step "colcon build of amos_ws"
   amos_drop_stale_packages
-  (cd "$AMOS_WS" && colcon --log-base log build --event-handlers console_cohesion- summary+ \
+  (cd "$AMOS_WS" && colcon --log-base log build --packages-skip tf2_msgs \
+     --event-handlers console_cohesion- summary+ \
      > "$AMOS_WS/colcon-build.log" 2>&1) \
     || { tail -n 40 "$AMOS_WS/colcon-build.log" >&2; fail "colcon build" "see amos_ws/colcon-build.log"; }
   amos_prune_install
