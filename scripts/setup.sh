@@ -185,14 +185,15 @@ else
     step "tf2_msgs build up to date"
   fi
 fi
-# 2b. The Python packages (tf2_msgs left out: built above, or the sourced Jazzy's).
+# 2b. The Python packages. tf2_msgs is ignored (built above, or the sourced Jazzy's): skipped
+# instead, colcon would look for its build in install/ on a sourced Jazzy too.
 src_stamp=$( (cd "$AMOS_WS/src" && find . -path ./tf2_msgs -prune -o -type f ! -path '*/__pycache__/*' \
   ! -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1)
 src_stamp="$src_stamp-$req_stamp"
 if [ "$(cat "$AMOS_WS/.amos-build" 2>/dev/null)" != "$src_stamp" ] || [ ! -f "$AMOS_INSTALL/setup.bash" ]; then
   step "colcon build of amos_ws"
   amos_drop_stale_packages
-  (cd "$AMOS_WS" && colcon --log-base log build --packages-skip tf2_msgs \
+  (cd "$AMOS_WS" && colcon --log-base log build --packages-ignore tf2_msgs \
      --event-handlers console_cohesion- summary+ \
      > "$AMOS_WS/colcon-build.log" 2>&1) \
     || { tail -n 40 "$AMOS_WS/colcon-build.log" >&2; fail "colcon build" "see amos_ws/colcon-build.log"; }
