@@ -99,12 +99,16 @@ def _node_processes(namespace: str) -> list[int]:
 
 
 def list_until_all(env, full_names: list[str]):
-    """``ros2 node list`` until every one of ``full_names`` is in it (or the retries run out)."""
+    """``ros2 node list`` until every one of ``full_names`` is in it (or the retries run out).
+    Each try discovers for 3 s (--spin-time; the CLI's default is 0.5 s, too short for five
+    processes to be found on a loaded 2-core machine: seen, the same one node 20 times)."""
     return ros2(
         env,
         "node",
         "list",
         "--no-daemon",
+        "--spin-time",
+        "3",
         retries=20,
         done=lambda result: all(name in result.stdout for name in full_names),
     )
@@ -138,7 +142,8 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
         prefix = f"{namespace[1:]}/"
         description = ros2(
             env,
-            "topic", "echo", "--once", f"{namespace}/robot_description", "std_msgs/msg/String",
+            "topic", "echo", "--once", "--full-length", f"{namespace}/robot_description",
+            "std_msgs/msg/String",
             retries=5,
         )  # fmt: skip
         # The URDF's root joint: in the text whichever way the CLI quotes it.

@@ -114,6 +114,9 @@ def _system_ros(prefix: Path, env: dict[str, str]) -> Path:
     return setup
 
 
+# Two pip installs (the stand-in's ROS wheels, then the project's other pins), a colcon build
+# and an experiment: several minutes on a loaded 2-core machine, beyond the default 300 s.
+@pytest.mark.timeout(1200)
 def test_setup_and_experiment_use_a_sourced_ros_installation(tmp_path: Path) -> None:
     env = _fresh_shell_env()
     setup_bash = _system_ros(tmp_path / "ros", env)
