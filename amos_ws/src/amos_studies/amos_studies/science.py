@@ -60,6 +60,23 @@ EXTINCTION_RHO1 = 0.7
 #: Learner outputs at which the gait's speed is measured for the ceil(v*/mu) prediction.
 PREDICTION_VS = [round(0.1 * k, 1) for k in range(11)]
 FILTERS = ["none", "resonator"]
+#: What fixes each control's rho1 (docs/science.md, "What is set by the design"). "By
+#: construction": the rule cannot change rho1 there, whatever the robot does (no US, no CS, or,
+#: unfiltered, the CS off at every US onset): the rows check the pipeline and are not findings.
+#: The resonator's rows and the trace's are measured: they depend on timing.
+CONTROL_KINDS = {
+    ("delay", "none"): "by construction: both attacks caught with the CS on, μ each",
+    ("trace", "none"): "timing: the sound ends inside the CS's 0.93 s prolongation",
+    ("backward", "none"): "by construction: the CS is off at the US onset",
+    ("unpaired", "none"): "by construction: the CS is off at the US onset",
+    ("cs_only", "none"): "by construction: no US",
+    ("us_only", "none"): "by construction: no CS",
+    ("other_tone", "none"): "by construction: no CS (AW passes 1 kHz at ≤ 0.095)",
+}
+#: The same for the resonator's rows.
+FILTERED_KIND = "measured: the filter's timing"
+#: What fixes attacks-to-learn (the key table): mu against the predator's and the gait's speeds.
+DESIGN_SET = "set by the design: μ against the speeds (any spread: the hand's jitter)"
 
 
 @dataclass
@@ -340,9 +357,12 @@ def study_mu_speed(ctx: Context) -> dict[str, str]:
     return {
         "mu_speed": "\n".join(lines) + "\n\n" + f"Gait speeds (m/s) measured for the prediction: "
         f"{speed_text}." + _failures(rows),
-        "key_1": f"| attacks to learn, μ 0.35, predator 0.14 m/s | {cells[(0.35, 0.14)]} |",
-        "key_2": f"| attacks to learn, μ 1, predator 0.14 m/s | {cells[(1.0, 0.14)]} |",
-        "key_3": f"| attacks to learn, μ 0.35, predator 0.16 m/s | {cells[(0.35, 0.16)]} |",
+        "key_1": f"| attacks to learn, μ 0.35, predator 0.14 m/s | {cells[(0.35, 0.14)]} "
+        f"| {DESIGN_SET} |",
+        "key_2": f"| attacks to learn, μ 1, predator 0.14 m/s | {cells[(1.0, 0.14)]} "
+        f"| {DESIGN_SET} |",
+        "key_3": f"| attacks to learn, μ 0.35, predator 0.16 m/s | {cells[(0.35, 0.16)]} "
+        f"| {DESIGN_SET} |",
     }
 
 
@@ -433,7 +453,9 @@ def study_trap(ctx: Context) -> dict[str, str]:
     return {
         "trap": "\n".join(lines) + "\n\n" + _failures(old).strip(),
         "key_4": "| not learned in 4 attacks, μ 0.45 (the trap) | "
-        f"give_up {late} of {len(trapped)}; pursuit {late_pursued} of {len(pursued)} |",
+        f"give_up {late} of {len(trapped)}; pursuit {late_pursued} of {len(pursued)} "
+        "| give_up: an outcome (the old rule's trap); pursuit: by construction (the US comes "
+        "in every attack the robot cannot escape) |",
     }
 
 
@@ -464,8 +486,9 @@ def study_controls(ctx: Context) -> dict[str, str]:
         rows += ctx.sweep(f"controls/{FILTERS[k]}", grid)
     lines = [
         "| protocol | input_filter | ρ1 after 2 attacks | US onsets with the CS on "
-        "| T = US − CS onset in attack 1 (s) | US − end of the sound in attack 1 (s) |",
-        "|---|---|---|---|---|---|",
+        "| T = US − CS onset in attack 1 (s) | US − end of the sound in attack 1 (s) "
+        "| what sets ρ1 |",
+        "|---|---|---|---|---|---|---|",
     ]
     figure, axis = plt.subplots(figsize=(8, 3.6))
     key_rho1 = []
@@ -484,7 +507,8 @@ def study_controls(ctx: Context) -> dict[str, str]:
             gaps = [_floats(r["per_attack.sound_offset_to_us_s"])[0] for r in members]
             gap = [g for g in gaps if g is not None]
             silent = _fmt(spread(gap), 2) if gap else "—"
-            cells = (protocol, kind, _fmt(rho1, 2), _fmt(paired), interval, silent)
+            what = CONTROL_KINDS.get((protocol, kind), FILTERED_KIND)
+            cells = (protocol, kind, _fmt(rho1, 2), _fmt(paired), interval, silent, what)
             lines.append("| " + " | ".join(cells) + " |")
             spread_bars(
                 axis,
@@ -506,7 +530,8 @@ def study_controls(ctx: Context) -> dict[str, str]:
         + ", ".join(CONTROL_PROTOCOLS)
         + " | "
         + ", ".join(key_rho1)
-        + " |",
+        + " | checks of the pipeline: 2μ where both attacks are paired, 0 by construction where "
+        "there is no US, no CS or the CS is off at the US onset |",
     }
 
 
@@ -582,7 +607,7 @@ def study_extinction(ctx: Context) -> dict[str, str]:
     return {
         "extinction": "\n".join(lines),
         "key_6": f"| extinction: ρ1 after 6 sound-alone attacks from {EXTINCTION_RHO1} | "
-        f"{_fmt(last, 2)} |",
+        f"{_fmt(last, 2)} | by construction: the rule has no extinction (no US, no change) |",
     }
 
 
@@ -705,8 +730,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if keys:
         rows = [blocks.pop(name) for name in keys]
         blocks["key"] = (
-            "| 20 seeds: median [central 95 %]; pred. = ceil(v*/μ) + 1 | result |\n"
-            "|---|---|\n" + "\n".join(rows)
+            "| 20 seeds: median [central 95 %]; pred. = ceil(v*/μ) + 1 | result | what it is |\n"
+            "|---|---|---|\n" + "\n".join(rows)
         )
     command = "nice -n 15 ./scripts/sweep.sh --science --out results/science --docs docs"
     blocks["provenance"] = provenance(options.out, command)
