@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Mutation testing of the pure algorithm modules with mutmut 3 (pinned in requirements.txt).
-#   ./scripts/mutate.sh [--fresh] [--list] [MODULE...]
+#   ./scripts/mutate.sh [--fresh] [--jobs N] [--list] [MODULE...]
 # MODULE is a short name (window) or package.module (amos_learning.window); none: every module
 # of the list below. Each module runs against the fast tier of its own package's tests
 # (test/ with -m "not graph and not slow"); the script prints killed / survived / timeout per
@@ -13,6 +13,7 @@
 # writes a mutant into the scratch copy's sources and that copy is reused by the next run).
 # Results are cached per mutant in the scratch folder: a rerun with nothing changed takes
 # seconds; --fresh drops the cache. The run is niced (nice -n 15): the machine is shared.
+# --jobs N: mutmut's worker processes (--max-children; default 2); --jobs 1 leaves a core free.
 # One module takes seconds to a couple of minutes: ./scripts/mutate.sh window
 set -euo pipefail
 source "$(dirname "$0")/lib/common.sh"
@@ -43,13 +44,18 @@ amos_hardware health
 amos_hardware control_table"
 
 fresh=0
+jobs=2
 wanted=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --fresh) fresh=1 ;;
+    --jobs)
+      jobs=${2:-}
+      [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || amos_die "--jobs needs a number of workers (1, 2, ...)"
+      shift ;;
     --list) printf '%s\n' "$MODULES"; exit 0 ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
-    -*) amos_die "unknown option $1 (use --fresh, --list or MODULE...)" ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -*) amos_die "unknown option $1 (use --fresh, --jobs N, --list or MODULE...)" ;;
     *) wanted+=("$1") ;;
   esac
   shift
@@ -138,7 +144,7 @@ EOF
   amos_say "mutate: $pkg.$mod (scratch $work)"
   started=$SECONDS
   status=0
-  (cd "$work" && nice -n 15 mutmut run --max-children 2) > "$work/run.log" 2>&1 || status=$?
+  (cd "$work" && nice -n 15 mutmut run --max-children "$jobs") > "$work/run.log" 2>&1 || status=$?
   if [ "$status" != 0 ]; then
     tail -n 30 "$work/run.log" >&2
     amos_say "mutate: mutmut failed on $pkg.$mod (exit $status); log: $work/run.log"
