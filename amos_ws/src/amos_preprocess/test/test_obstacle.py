@@ -15,8 +15,11 @@ from amos_preprocess.obstacle import (
 )
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def measured():
+    # Measured anew for each test (0.06 s): mutmut 3 credits the calls made while a fixture is
+    # set up to the first test that asks for it, so a module-wide fixture left the later tests
+    # out of every mutant's run (docs/testing.md).
     return measure_obstacle_characteristics()
 
 
