@@ -8,7 +8,14 @@ from __future__ import annotations
 import math
 
 import pytest
-from amos_cpg.patterns import PATTERN_MOTIONS, Motion, avoiding, motion_inputs, stride_drive
+from amos_cpg.patterns import (
+    PATTERN_MOTIONS,
+    Motion,
+    avoiding,
+    check_pattern,
+    motion_inputs,
+    stride_drive,
+)
 
 
 def test_a_forward_pattern_scales_each_sides_stroke_by_one_minus_twice_the_other_obstacle():
@@ -51,3 +58,21 @@ def test_a_non_finite_drive_or_learner_output_is_refused_by_its_name() -> None:
         motion_inputs(PATTERN_MOTIONS["forward"], math.nan)
     with pytest.raises(ValueError, match=r"^v must be a finite number, got nan$"):
         stride_drive(math.nan, "paper")
+
+
+def test_a_leg_side_without_stroke_gets_a_plain_zero_not_minus_zero() -> None:
+    # step_on_spot: I4 = −σ·D·0 = −0.0 in IEEE arithmetic; the inputs carry +0.0 ("+ 0.0 turns
+    # a −0.0 into 0.0, for readable inputs").
+    inputs = motion_inputs(PATTERN_MOTIONS["step_on_spot"], 1.0)
+    assert math.copysign(1.0, inputs.i4) == 1.0
+    assert math.copysign(1.0, inputs.i5) == 1.0
+
+
+def test_an_unknown_pattern_is_refused_listing_the_public_names_in_the_docs_order() -> None:
+    names = (
+        "forward, backward, turn_left, turn_right, curve_left, curve_right, sideways_left, "
+        "sideways_right, diagonal_forward_left, diagonal_forward_right, step_on_spot, reflex"
+    )
+    message = rf"^unknown walking pattern 'run'; expected one of {names}$"
+    with pytest.raises(ValueError, match=message):
+        check_pattern("run")
