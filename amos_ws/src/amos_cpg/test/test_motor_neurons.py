@@ -120,3 +120,42 @@ def test_before_the_first_step_the_inputs_are_those_of_v_0_and_the_layers_are_si
     assert controller.lateral_vrn_output == 0.0
     np.testing.assert_array_equal(controller.premotor, np.zeros(18))
     np.testing.assert_array_equal(controller.lateral_premotor, np.zeros(6))
+
+
+_HOLD = "the reflex input I1 \\(weight 25\\) would no longer hold a static posture"
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        # |p10| < 1 and |o_VRN| <= 0.70 bound each premotor neuron's rhythmic input; 17 at most.
+        ({"tc_weight": 30.0}, rf"^gait tc_weight·0\.70 = 21 exceeds 17: {_HOLD}$"),
+        ({"lateral_weight": 30.0}, rf"^gait lateral_weight·0\.70 = 21 exceeds 17: {_HOLD}$"),
+        ({"ctr_weight": 16.0}, rf"^gait ctr_weight \+ \|ctr_bias\| = 18 exceeds 17: {_HOLD}$"),
+        ({"fti_weight": 16.0}, rf"^gait fti_weight \+ \|fti_bias\| = 18 exceeds 17: {_HOLD}$"),
+        # TC: 1.0 ± 0.43; CTr: 1.2 .. 1.2 + 0.35; FTi: 1.0 + 0 − s .. 1.0 + 0.2 + s with the
+        # lateral stroke s = 0.45·tanh(0.70) = 0.272.
+        (
+            {"tc_offset_front": 1.0},
+            r"^gait tc_offset_front ± tc_amplitude spans 0\.570\.\.1\.430 rad, outside the "
+            r"limits of joint TR1 \(-1\.222\.\.1\.222 rad\)$",
+        ),
+        (
+            {"ctr_offset": 1.2},
+            r"^gait ctr_offset \.\. ctr_offset \+ ctr_amplitude spans 1\.200\.\.1\.550 rad, "
+            r"outside the limits of joint CR1 \(-1\.309\.\.1\.309 rad\)$",
+        ),
+        (
+            {"fti_offset": 1.0},
+            r"^gait fti_offset \.\. fti_offset \+ fti_amplitude, ± the lateral stroke spans "
+            r"0\.728\.\.1\.472 rad, outside the limits of joint FR1 \(-1\.200\.\.1\.200 rad\)$",
+        ),
+    ],
+)
+def test_a_gait_beyond_a_limit_is_refused_saying_which_and_by_how_much(changes, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        GaitParams(**changes).validate()
+
+
+def test_a_premotor_drive_of_exactly_17_is_accepted() -> None:
+    GaitParams(ctr_weight=15.0, ctr_bias=-2.0).validate()  # 15 + |−2| = 17: "at most 17"
