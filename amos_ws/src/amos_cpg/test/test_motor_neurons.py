@@ -150,6 +150,11 @@ _HOLD = "the reflex input I1 \\(weight 25\\) would no longer hold a static postu
             r"^gait fti_offset \.\. fti_offset \+ fti_amplitude, ± the lateral stroke spans "
             r"0\.728\.\.1\.472 rad, outside the limits of joint FR1 \(-1\.200\.\.1\.200 rad\)$",
         ),
+        (  # a flexing swing: −1.0 − 0.2 − s .. −1.0 + 0 + s
+            {"fti_offset": -1.0, "fti_amplitude": -0.2},
+            r"^gait fti_offset \.\. fti_offset \+ fti_amplitude, ± the lateral stroke spans "
+            r"-1\.472\.\.-0\.728 rad, outside the limits of joint FR1 \(-1\.200\.\.1\.200 rad\)$",
+        ),
     ],
 )
 def test_a_gait_beyond_a_limit_is_refused_saying_which_and_by_how_much(changes, message) -> None:
@@ -159,3 +164,8 @@ def test_a_gait_beyond_a_limit_is_refused_saying_which_and_by_how_much(changes, 
 
 def test_a_premotor_drive_of_exactly_17_is_accepted() -> None:
     GaitParams(ctr_weight=15.0, ctr_bias=-2.0).validate()  # 15 + |−2| = 17: "at most 17"
+
+
+def test_zero_amplitudes_are_accepted() -> None:
+    # ">= 0 (the network sets the direction)": a joint without stroke is a valid gait.
+    GaitParams(tc_amplitude=0.0, ctr_amplitude=0.0, lateral_amplitude=0.0).validate()
