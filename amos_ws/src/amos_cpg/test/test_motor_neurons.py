@@ -150,6 +150,16 @@ _HOLD = "the reflex input I1 \\(weight 25\\) would no longer hold a static postu
             r"^gait fti_offset \.\. fti_offset \+ fti_amplitude, ± the lateral stroke spans "
             r"0\.728\.\.1\.472 rad, outside the limits of joint FR1 \(-1\.200\.\.1\.200 rad\)$",
         ),
+        (
+            {"backbone_offset": 1.0},
+            r"^gait backbone_offset spans 1\.000\.\.1\.000 rad, outside the limits of joint BJ "
+            r"\(-0\.785\.\.0\.785 rad\)$",
+        ),
+        (
+            {"tail_offset": -1.0},
+            r"^gait tail_offset spans -1\.000\.\.-1\.000 rad, outside the limits of joint TAIL "
+            r"\(-0\.785\.\.0\.785 rad\)$",
+        ),
         (  # a flexing swing: −1.0 − 0.2 − s .. −1.0 + 0 + s
             {"fti_offset": -1.0, "fti_amplitude": -0.2},
             r"^gait fti_offset \.\. fti_offset \+ fti_amplitude, ± the lateral stroke spans "
