@@ -116,9 +116,14 @@ for entry in "${selected[@]}"; do
   # reply was due, calibrate.main returning 1) and mutmut refuses a clean run that fails. They
   # are left out of the calibration, safety and health runs (test_calibration, test_safety and
   # test_health test those directly); control_table keeps them.
+  # Likewise amos_experiment's test_node_launch (it stops real processes and waits for them
+  # on the wall clock; seen failing at load 5: a process reported stuck that had stopped) is
+  # left out of the metrics run, which test_metrics tests directly.
   ignore=""
   if [ "$pkg" = amos_hardware ] && [ "$mod" != control_table ]; then
     ignore=', "--ignore-glob=test/test_emulator*.py", "--ignore=test/test_calibrate.py"'
+  elif [ "$pkg" = amos_experiment ] && [ "$mod" = metrics ]; then
+    ignore=', "--ignore=test/test_node_launch.py"'
   fi
   cat > "$work/pyproject.toml" <<EOF
 # Written by scripts/mutate.sh; the pytest settings follow the repository's pyproject.toml.
