@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pytest
 from amos_sim_bridge.protocols import (
+    CATCH_MARGIN_M,
     TRACE_REFERENCE_M,
     ApproachMonitor,
     ClosingSpeed,
@@ -48,6 +49,33 @@ def test_the_trace_sound_ends_with_the_speaker_at_the_reference_or_due_there_exa
     distance = TRACE_REFERENCE_M + 0.3
     to_go = distance - TRACE_REFERENCE_M
     assert trace_sound_ends(distance, to_go / 2.0, 2.0)
+
+
+def _pursuit(start_distance_m: float, stand_off_m: float = 0.1) -> ApproachMonitor:
+    return ApproachMonitor(
+        rule="pursuit",
+        start_time=0.0,
+        start_distance_m=start_distance_m,
+        stand_off_m=stand_off_m,
+        give_up_after_s=1.0,
+        max_attack_s=40.0,
+        min_progress_m=0.001,
+        outrun_margin_m=0.25,
+        pursuit_timeout_s=30.0,
+    )
+
+
+def test_a_robot_exactly_the_outrun_margin_beyond_the_closest_approach_has_outrun_it() -> None:
+    # "the gap has grown outrun_margin_m beyond the closest approach": 0.5 + 0.25 = 0.75 (exact).
+    assert _pursuit(0.5).update(0.5, 0.75) == "outrun"
+
+
+def test_a_speaker_exactly_the_catch_margin_from_its_stand_off_has_caught_the_robot() -> None:
+    # "within CATCH_MARGIN_M of its stand-off and has not closed in for give_up_after_s".
+    at_margin = 0.25 + CATCH_MARGIN_M
+    watch = _pursuit(at_margin, stand_off_m=0.25)
+    assert watch.update(0.5, at_margin) == "none"
+    assert watch.update(1.0, at_margin) == "caught"
 
 
 def test_the_give_up_rules_clock_starts_at_the_approach() -> None:
