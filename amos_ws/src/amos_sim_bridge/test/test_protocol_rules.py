@@ -78,6 +78,21 @@ def test_a_speaker_exactly_the_catch_margin_from_its_stand_off_has_caught_the_ro
     assert watch.update(1.0, at_margin) == "caught"
 
 
+def test_the_lunge_comes_at_exactly_pursuit_timeout_s_and_restarts_the_give_up_clock() -> None:
+    """A speaker that keeps 0.5 mm outside its catch zone (stand-off 0.1 m + 0.05 m) never
+    closes in: at 30 s (pursuit_timeout_s, inclusive) it lunges, and the stall is counted
+    again from then. 0.5 s later it has come 0.9 mm closer (less than min_progress_m: no
+    progress), into the zone, but has stalled only 0.5 s since the lunge: "none"; at 31 s it has
+    stalled 1 s (give_up_after_s) in the zone: timeout (caught while lunging)."""
+    outside = 0.1 + CATCH_MARGIN_M + 0.0005
+    watch = _pursuit(outside)
+    endings = [watch.update(0.5 * k, outside) for k in range(1, 60)]
+    assert set(endings) == {"none"} and not watch.lunging
+    assert watch.update(30.0, outside) == "none" and watch.lunging
+    assert watch.update(30.5, outside - 0.0009) == "none"
+    assert watch.update(31.0, outside - 0.0009) == "timeout"
+
+
 def test_the_give_up_rules_clock_starts_at_the_approach() -> None:
     """max_attack_s counts from start_time, not from 0: an approach that starts at t = 100 s
     and keeps closing in (0.1 m/s, progress every tick) ends as timeout at 105 s, not before."""
