@@ -10,6 +10,7 @@ from amos_sim_bridge.protocols import (
     TRACE_REFERENCE_M,
     ApproachMonitor,
     ClosingSpeed,
+    check_protocol,
     pause_sound_duration,
     trace_sound_ends,
 )
@@ -119,3 +120,16 @@ def test_a_sound_in_the_pause_lasts_its_duration_or_else_as_long_as_the_approach
     sound_duration_s: float, approach_s: float, length: float
 ) -> None:
     assert pause_sound_duration(sound_duration_s, approach_s) == length
+
+
+def test_an_unknown_protocol_or_ending_rule_is_refused_listing_the_known_ones() -> None:
+    # The protocols in the order of the module docstring's table; the two rules of its list.
+    protocols = "delay, trace, backward, unpaired, cs_only, us_only, other_tone"
+    with pytest.raises(
+        ValueError, match=rf"^scenario: protocol must be one of {protocols}, got 'x'$"
+    ):
+        check_protocol("x", "pursuit")
+    with pytest.raises(
+        ValueError, match=r"^scenario: attack_end must be one of pursuit, give_up, got 'never'$"
+    ):
+        check_protocol("delay", "never")
