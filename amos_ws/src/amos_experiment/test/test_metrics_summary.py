@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from amos_common.names import SCENARIO_PHASES
+from amos_experiment import metrics
 from amos_experiment.metrics import STEADY_S, escaped_on_the_sound, summary
 
 WAITING = float(SCENARIO_PHASES.index("waiting"))
@@ -103,3 +105,20 @@ def test_a_recording_of_at_most_two_ticks_lacks_none_and_spans_what_it_spans(tic
 def test_an_escape_on_the_sound_is_a_cs_escape_with_no_us(cs_escape, us_onsets, on_the_sound):
     attack = {"cs_escape": cs_escape, "us_onsets": us_onsets}
     assert escaped_on_the_sound(attack) is on_the_sound
+
+
+def test_an_onset_is_a_tick_at_or_above_one_half_after_one_below() -> None:
+    # "Indices i where signal goes from < 0.5 at i-1 to >= 0.5 at i."
+    signal = np.array([0.0, 0.5, 0.4, 0.6, 1.0, 0.2, 0.5])
+    assert metrics._onsets(signal).tolist() == [1, 3, 6]
+
+
+def test_the_window_mean_is_over_the_last_window_with_fewer_ticks_at_the_start() -> None:
+    values = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    t = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+    # 1 s at 0.5 s ticks: two ticks; the first tick alone.
+    assert metrics._window_mean(values, t, 1.0).tolist() == [1.0, 1.5, 2.5, 3.5, 4.5]
+    # A window shorter than half a tick is one tick: the values themselves.
+    assert metrics._window_mean(values, t, 0.1).tolist() == values.tolist()
+    assert metrics._window_mean(values[:2], t[:2], 1.0).tolist() == [1.0, 1.5]
+    assert metrics._window_mean(np.array([7.0]), np.array([3.0]), 1.0).tolist() == [7.0]
