@@ -41,12 +41,12 @@ def test_a_path_of_fewer_than_two_points_has_no_length(x, y) -> None:
 
 def test_the_obstacle_summary_counts_touches_at_the_contact_margin_and_rounds() -> None:
     distances = [math.inf, 0.5, TOUCH_DISTANCE_M, 0.0021, math.nan, 0.00123456, 0.3]
-    x, y = _track({0: (0.0, 0.0), 14: (3.0, 4.0)}, 15)
+    x, y = _track({0: (0.0, 0.0), 14: (2.504, 0.0)}, 15)
     summary = obstacle_summary({"obstacle_distance": distances + [1.0] * 8, "x": x, "y": y})
     assert summary == {
         "min_obstacle_distance_m": 0.0012,  # rounded to 0.1 mm
         "obstacle_touch_ticks": 2,  # 0.002 (at the margin) and 0.00123; not 0.0021
-        "path_length_m": 5.0,
+        "path_length_m": 2.5,  # 2.504 m rounded to the centimetre
     }
 
 

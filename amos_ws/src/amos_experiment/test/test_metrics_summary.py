@@ -122,3 +122,45 @@ def test_the_window_mean_is_over_the_last_window_with_fewer_ticks_at_the_start()
     assert metrics._window_mean(values, t, 0.1).tolist() == values.tolist()
     assert metrics._window_mean(values[:2], t[:2], 1.0).tolist() == [1.0, 1.5]
     assert metrics._window_mean(np.array([7.0]), np.array([3.0]), 1.0).tolist() == [7.0]
+
+
+#: Irregular tick times, so that every figure needs its rounding to the millisecond.
+T = np.array([0.0, 0.11, 0.23, 0.3456, 0.47, 0.5891, 0.71, 0.8333, 0.95, 1.07, 1.19, 1.31])
+
+
+def _cs(*on: int) -> np.ndarray:
+    cs = np.zeros(T.size, dtype=bool)
+    cs[list(on)] = True
+    return cs
+
+
+@pytest.mark.parametrize(
+    ("cs", "us_onset", "timing"),
+    [
+        # CS on at ticks 2-4, off from 5, US at 7: 0.8333 - 0.23 and 0.8333 - 0.5891.
+        (_cs(2, 3, 4), 7, (0.603, 0.244)),
+        # CS off at the US tick itself (on 2-6, on again at 8): a gap of 0.
+        (_cs(2, 3, 4, 5, 6, 8), 7, (0.603, 0.0)),
+        # CS on from the first tick (0-2), US at 6: from t[0]; off from tick 3: 0.71 - 0.3456.
+        (_cs(0, 1, 2), 6, (0.71, 0.364)),
+        # CS on at tick 0 only, US at 3: 0.3456 - 0 and 0.3456 - 0.11.
+        (_cs(0), 3, (0.346, 0.236)),
+        # CS still on at the US (on 1-9, US at 5): an onset, no gap.
+        (_cs(1, 2, 3, 4, 5, 6, 7, 8, 9), 5, (0.5891 - 0.11, None)),
+        # CS never on before the US: neither.
+        (_cs(9), 4, (None, None)),
+    ],
+)
+def test_the_pairing_is_timed_from_the_cs_onset_and_offset_before_the_first_us(
+    cs, us_onset, timing
+) -> None:
+    """(first US onset - the CS onset before it, first US onset - the CS offset before it when
+    the CS was off again), in seconds rounded to the millisecond (module docstring)."""
+    onset, offset = metrics._pairing_timing(T, cs, np.array([us_onset, us_onset + 2]))
+    expected_onset, expected_offset = timing
+    assert onset == (None if expected_onset is None else round(expected_onset, 3))
+    assert offset == expected_offset
+
+
+def test_without_a_us_onset_the_pairing_has_no_timing() -> None:
+    assert metrics._pairing_timing(T, _cs(1, 2), np.array([], dtype=int)) == (None, None)
