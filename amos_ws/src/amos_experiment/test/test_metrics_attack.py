@@ -1,0 +1,89 @@
+"""One attack's figures at the edges of its ticks and of its escape threshold
+(amos_experiment.metrics.attack_metrics), on tables of a few ticks worked by hand; the
+survivors of scripts/mutate.sh metrics (docs/testing.md)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from amos_common.names import SCENARIO_PHASES
+from amos_experiment.metrics import attack_metrics
+
+WAITING, APPROACH, PAUSE = (
+    float(SCENARIO_PHASES.index(p)) for p in ("waiting", "approach", "pause")
+)
+
+
+def _table(phases, attacks, us, distance, speed, approach_speed=None):
+    n = len(phases)
+    columns = {
+        "t": [0.5 * k for k in range(n)],
+        "phase": phases,
+        "attack": attacks,
+        "us": us,
+        "predator_distance": distance,
+        "forward_speed": speed,
+        "cs": [0.0] * n,
+        "ir7_raw": [0.0] * n,
+        "rho1": [0.0] * n,
+        "v": [0.0] * n,
+    }
+    if approach_speed is not None:
+        columns["approach_speed"] = approach_speed
+    return columns
+
+
+#: Row 0 waiting, rows 1-5 the approach of attack 1, rows 6-7 its pause. The US is on at rows
+#: 0-1 (on already before the attack: no onset at its first tick) and at row 5 (an onset at
+#: its last tick); the predator is closest, 0.1 m, in the pause, outside the attack.
+ATTACK = dict(
+    phases=[WAITING] + [APPROACH] * 5 + [PAUSE] * 2,
+    attacks=[0.0] + [1.0] * 7,
+    us=[1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+    distance=[math.inf, 0.9, 0.8, 0.7, 0.6, 0.5, 0.1, 0.1],
+    speed=[0.05] * 8,
+)
+
+
+def test_an_attack_spans_its_first_to_its_last_tick_and_counts_onsets_within() -> None:
+    [attack] = attack_metrics(_table(**ATTACK), 0.3)
+    assert (attack["start_s"], attack["end_s"]) == (0.5, 2.5)
+    assert attack["us_onsets"] == 1
+    assert attack["min_distance_m"] == 0.5
+
+
+def test_an_onset_at_the_tables_first_tick_counts() -> None:
+    # The attack starts at row 0: nothing before it; the US on at the table's last row (in the
+    # pause) is not "just before" it.
+    columns = _table(
+        phases=[APPROACH] * 4 + [PAUSE],
+        attacks=[1.0] * 5,
+        us=[1.0, 0.0, 0.0, 0.0, 1.0],
+        distance=[0.5] * 5,
+        speed=[0.05] * 5,
+    )
+    assert attack_metrics(columns, 0.3)[0]["us_onsets"] == 1
+
+
+@pytest.mark.parametrize(
+    ("approach_speed", "threshold", "escaped"),
+    [
+        (0.3, 0.3, False),  # the table's speed is known: 0.05 m/s does not outrun 0.3
+        (0.0, 0.01, True),  # 0 is no speed: the given 0.01 m/s, which 0.05 outruns
+        (math.nan, 0.01, True),  # unknown: the given speed
+    ],
+)
+def test_each_attack_is_judged_against_the_tables_approach_speed_where_it_is_known(
+    approach_speed, threshold, escaped
+) -> None:
+    columns = _table(**ATTACK, approach_speed=[approach_speed] * 8)
+    [attack] = attack_metrics(columns, 0.01)
+    assert attack["approach_speed_m_s"] == threshold
+    assert (attack["escape_lead_s"] is not None) is escaped
+
+
+def test_walking_exactly_at_the_approach_speed_is_no_escape() -> None:
+    # "above the predator's approach speed, so the gap grows": at the same speed it does not.
+    columns = _table(**{**ATTACK, "speed": [0.25] * 8}, approach_speed=[0.25] * 8)
+    assert attack_metrics(columns, 0.01)[0]["escape_lead_s"] is None
