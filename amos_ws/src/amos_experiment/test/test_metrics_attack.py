@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from amos_common.names import SCENARIO_PHASES
+from amos_common.names import ATTACK_ENDINGS, SCENARIO_PHASES
 from amos_experiment.metrics import attack_metrics
 
 WAITING, APPROACH, PAUSE = (
@@ -87,3 +87,38 @@ def test_walking_exactly_at_the_approach_speed_is_no_escape() -> None:
     # "above the predator's approach speed, so the gap grows": at the same speed it does not.
     columns = _table(**{**ATTACK, "speed": [0.25] * 8}, approach_speed=[0.25] * 8)
     assert attack_metrics(columns, 0.01)[0]["escape_lead_s"] is None
+
+
+def test_every_figure_of_one_attack_worked_by_hand() -> None:
+    """Attack 1 = rows 1-5 (t = 0.5 .. 2.5 s). CS >= 0.5 from row 2 (0.5 counts), on at the US
+    onset (row 5); the sound >= 0.5 at rows 2-3, off from row 4. IR7 above 0.1 (0.1 itself is
+    not) first at row 5. The speed over the last 3 ticks (1.6 s at 0.5 s ticks) first tops
+    0.3 m/s at row 4: (0.05 + 0.5 + 0.5)/3. rho1 0.1 before the attack, 0.45 at its end."""
+    columns = _table(**ATTACK, approach_speed=[0.3] * 8)
+    columns.update(
+        forward_speed=[0.05, 0.05, 0.05, 0.5, 0.5, 0.5, 0.5, 0.5],
+        cs=[0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.0, 0.0],
+        sound_on=[0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0],
+        ir7_raw=[0.0, 0.0, 0.0, 0.1, 0.1, 0.5, 0.0, 0.0],
+        rho1=[0.1, 0.15, 0.2, 0.25, 0.3, 0.45, 0.45, 0.45],
+        ended_by=[math.nan] * 5 + [float(ATTACK_ENDINGS.index("caught"))] * 3,
+    )
+    [attack] = attack_metrics(columns, 0.01)
+    assert attack == {
+        "index": 1,
+        "start_s": 0.5,
+        "end_s": 2.5,
+        "us_onsets": 1,
+        "rho1_after": 0.45,
+        "min_distance_m": 0.5,
+        "cs_escape": True,  # fast from 2.0 s with the CS on, before the US at 2.5 s
+        "escape_lead_s": 0.5,  # in IR7 range at 2.5 s, fast from 2.0 s
+        "delta_rho1": 0.35,
+        "paired_us_onsets": 1,
+        "cs_onset_to_us_s": 1.5,  # 2.5 - 1.0
+        "cs_offset_to_us_s": None,  # the CS still on
+        "sound_onset_to_us_s": 1.5,
+        "sound_offset_to_us_s": 0.5,  # 2.5 - 2.0
+        "approach_speed_m_s": 0.3,
+        "ended_by": "caught",
+    }
