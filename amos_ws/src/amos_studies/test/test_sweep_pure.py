@@ -266,3 +266,52 @@ def test_the_grid_of_a_command_line() -> None:
         False,
         False,
     )
+
+
+def test_a_run_spec_run_in_process_goes_through_its_dict_too() -> None:
+    spec = RunSpec(**{**vars(SPEC), "in_process": True})
+    assert RunSpec.from_dict(spec.as_dict()).in_process is True
+
+
+class _Terminal(io.StringIO):
+    """A stream that says it is a terminal and counts its flushes."""
+
+    flushes = 0
+
+    def isatty(self) -> bool:
+        return True
+
+    def flush(self) -> None:
+        self.flushes += 1
+        super().flush()
+
+
+def test_on_a_terminal_the_bar_is_redrawn_in_place_every_2_s_and_ends_its_line(
+    monkeypatch,
+) -> None:
+    clock = _Clock()
+    monkeypatch.setattr(sweep, "time", clock)
+    stream = _Terminal()
+    progress = Progress(total=2, resumed=0, stream=stream, width=2)
+    progress.show()  # drawn, ending in a carriage return: the next one overwrites it
+    clock.now += 1.9
+    progress.show()  # within 2 s: not
+    clock.now += 0.1
+    progress.done = 2
+    progress.show()  # 2 s after the last: drawn, and the sweep is done: a newline
+    assert stream.getvalue() == (
+        "[--] 0/2 runs (0 resumed, 0 failed), 0 running, elapsed 0:00, ETA --:--\r"
+        "[##] 2/2 runs (0 resumed, 0 failed), 0 running, elapsed 0:02, ETA 0:00\n"
+    )
+    assert stream.flushes == 2  # each drawing is flushed at once
+
+
+def test_the_eta_reads_the_clock_when_no_time_is_given_and_counts_any_elapsed_time(
+    monkeypatch,
+) -> None:
+    clock = _Clock()
+    monkeypatch.setattr(sweep, "time", clock)
+    progress = Progress(total=4, resumed=0, stream=io.StringIO())
+    progress.done = 1
+    clock.now += 0.5  # one run in 0.5 s: three more take 1.5 s
+    assert progress.eta_s() == pytest.approx(1.5)
