@@ -203,13 +203,14 @@ def test_the_summary_has_one_entry_per_point_with_the_failed_and_never_learned_c
     rows = [
         {"status": "ok", "mu": 0.2, "attacks_to_learn": "2", "rho1_final": 0.5},
         {"status": "ok", "mu": 0.2, "attacks_to_learn": "", "rho1_final": 0.4},
+        {"status": "ok", "mu": 0.2, "attacks_to_learn": "3", "rho1_final": 0.45},
         {"status": "failed", "mu": 0.2, "attacks_to_learn": "1", "rho1_final": 9.0},
         {"status": "ok", "mu": 0.5, "attacks_to_learn": "1", "rho1_final": 0.9},
     ]
     first, second = summarise(rows, ["mu"])
     assert (first["mu"], first["runs_ok"], first["runs_failed"], first["never_learned"]) == (
         "0.2",
-        2,
+        3,
         1,
         1,
     )
