@@ -12,11 +12,12 @@ turns one way and does not dither). Updated synchronously once per control tick:
 
 σ is the logistic function of the other preprocessing networks. With W_s = 6 a neuron alone is
 bistable for drives c = W_in·x + Θ between its two folds, −3.415 (below it the "on" state
-vanishes) and −2.585 (above it the "off" state vanishes): W_in = 5.5 and Θ = −4.25 put the
-on-threshold at x ≈ 0.30 (an obstacle 0.28 m in front of a front sensor, 0.21 m beside a side
-sensor) and the off-threshold at x ≈ 0.15. At rest σ = 0.014 and the output is exactly 0; when
-on, σ ≥ 0.79 and the output is at least 0.58, rising to 1 as the obstacle comes closer.
-W_x = 6 keeps a side that is on (σ ≥ 0.79) able to hold the other one off whatever its reading.
+vanishes) and −2.585 (above it the "off" state vanishes). With W_in = 5.5 and Θ = −3.685 the
+thresholds measured on slow ramps (``measure_obstacle_characteristics``, docs/preprocessing.md)
+are x ≈ 0.213 on and x ≈ 0.045 off: on at about 0.32 m from a front or front-side sensor, off
+beyond about 0.38 m. At rest the output is exactly 0 (σ below θ_O); when on it rises towards 1
+as the obstacle comes closer.
+W_x = 6 lets a side that is on hold the other one off.
 """
 
 from __future__ import annotations
