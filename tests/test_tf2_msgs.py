@@ -44,9 +44,13 @@ def _transform(parent: str, child: str, sec: int, nanosec: int, xyz, xyzw) -> Tr
     return message
 
 
+# Floats only: Jazzy checks no field type unless ROS_PYTHON_CHECK_FIELDS=1, and an int in a
+# float64 field goes to the wire as garbage on Python 3.12 (0 became 5e-324 here).
 SENT = TFMessage(
     transforms=[
-        _transform("odom", "base_link", 12, 345_678_901, (1.25, -0.5, 0.0625), (0, 0, 0.6, 0.8)),
+        _transform(
+            "odom", "base_link", 12, 345_678_901, (1.25, -0.5, 0.0625), (0.0, 0.0, 0.6, 0.8)
+        ),
         _transform("base_link", "leg_R1", 12, 345_678_901, (0.1, -0.2, 0.3), (0.5, 0.5, 0.5, 0.5)),
     ]
 )
