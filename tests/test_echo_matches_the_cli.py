@@ -12,8 +12,10 @@ import sys
 
 import pytest
 import yaml
+from amos_common.names import Topics
 from amos_common.qos import LATCHED_QOS
 from amos_cpg.cpg_node import CpgNode
+from amos_description.state_publisher_node import StatePublisherNode
 from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
 from amos_recorder.recorder_node import RECORDED_TOPICS
@@ -26,7 +28,8 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 def _one_message_of_each_topic() -> dict[str, object]:
     graph = Graph()
     try:
-        for node in (PreprocessNode, IcoNode, CpgNode):
+        # The state publisher too: the recorded topics include robot_description and TF.
+        for node in (PreprocessNode, IcoNode, CpgNode, StatePublisherNode):
             graph.add(node)
         start_bridge(
             graph,
@@ -37,7 +40,12 @@ def _one_message_of_each_topic() -> dict[str, object]:
             topic: probe.record(topic, message_type, qos)
             for topic, (message_type, qos) in RECORDED_TOPICS.items()
         }
-        graph.spin_until(lambda: all(len(m) >= 2 for m in received.values()), timeout_s=120)
+        # Two of each, but the description and the fixed frames are published once (latched).
+        once = {Topics.ROBOT_DESCRIPTION, Topics.TF_STATIC}
+        graph.spin_until(
+            lambda: all(len(m) >= (1 if t in once else 2) for t, m in received.items()),
+            timeout_s=120,
+        )
         return {topic: messages[-1] for topic, messages in received.items()}
     finally:
         graph.close()
