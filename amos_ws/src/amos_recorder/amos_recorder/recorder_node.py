@@ -108,6 +108,15 @@ def _cdr_clock(data: bytes) -> tuple[int, int]:
     return clock.sec, clock.nanosec
 
 
+def _cdr_header_stamp(data: bytes, message_type: type) -> tuple[int, int]:
+    """header.stamp (sec, nanosec) of a message that begins with a std_msgs/Header, from the
+    serialized message."""
+    if data[:2] == _CDR_LE and len(data) >= 12:
+        return _TIME.unpack_from(data, 4)
+    stamp = deserialize_message(data, message_type).header.stamp
+    return stamp.sec, stamp.nanosec
+
+
 def _cdr_odom_pose(data: bytes) -> tuple[float, float, float, float, float, float, float, float]:
     """(stamp s, x, y, z, qx, qy, qz, qw) of a nav_msgs/Odometry from the serialized message:
     header.stamp, then two strings (frame ids), then pose.pose, each field aligned as plain CDR
@@ -158,6 +167,8 @@ class RecorderNode(Node):
         self.sim_time = 0.0
         #: The newest /clock in ns: what each message of its tick is logged at in the bag.
         self._tick_ns = 0
+        #: The newest tick begun (ns); -1 before the first.
+        self._begun_ns = -1
         self._last_pose: tuple[float, float, float] | None = None
         self.messages = 0
         self._bag: BagWriter | None = None
@@ -198,11 +209,15 @@ class RecorderNode(Node):
         # straight from their CDR bytes (docs/performance.md).
         self.messages += 1
         if topic == Topics.CLOCK:  # a new tick: it and the rest of the tick are logged at it
-            sec, nanosec = _cdr_clock(data)
-            self._tick_ns = sec * 1_000_000_000 + nanosec
-            self.sim_time = sec + nanosec * 1e-9
-            self.table.start_tick(self.sim_time)
-            self.ticks += 1
+            self._begin_tick(*_cdr_clock(data))
+        elif topic == Topics.ODOM:
+            # The bridge publishes /clock first and the odometry next. An odometry of a tick not
+            # yet begun means that tick's /clock comes late (a clock reader that matched the
+            # bridge's writer only after the sample was written gets it again later): the
+            # odometry begins the tick, so that its values and its answer find their row.
+            sec, nanosec = _cdr_header_stamp(data, Odometry)
+            if sec * 1_000_000_000 + nanosec > self._begun_ns:
+                self._begin_tick(sec, nanosec)
         stamp = self._tick_ns
         if topic in _FLOAT_COLUMNS:
             self.table.update(**{_FLOAT_COLUMNS[topic]: _cdr_float32(data)})
@@ -218,6 +233,17 @@ class RecorderNode(Node):
             self._on_scenario(deserialize_message(data, Float32MultiArray).data)
         if self._bag is not None:
             self._bag.write(self._full_names[topic], stamp, data)
+
+    def _begin_tick(self, sec: int, nanosec: int) -> None:
+        """Close the open row and open the tick at sec.nanosec; a tick already begun (its late
+        /clock after its odometry) is not begun again."""
+        tick_ns = sec * 1_000_000_000 + nanosec
+        if tick_ns == self._begun_ns:
+            return
+        self._begun_ns = self._tick_ns = tick_ns
+        self.sim_time = sec + nanosec * 1e-9
+        self.table.start_tick(self.sim_time)
+        self.ticks += 1
 
     def _on_scenario(self, data: Any) -> None:
         try:

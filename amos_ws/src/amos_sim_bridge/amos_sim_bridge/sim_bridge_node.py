@@ -165,6 +165,9 @@ class SimBridgeNode(Node):
         self._events = EventCounts()
         self._ticks_per_report = max(1, round(self.params["rate_hz"]))
 
+        # The clock's writer first: endpoints are announced in the order they are made, so a
+        # recorder matches the clock before the sensors whose subscribers start the first tick.
+        self._clock_pub = self.create_publisher(Clock, Topics.CLOCK, TICK_QOS)
         self._aw_pub = self.create_publisher(Float32, Topics.AW, TICK_QOS)
         self._ir7_pub = self.create_publisher(Float32, Topics.IR7, TICK_QOS)
         self._raw_pub = self.create_publisher(Float32MultiArray, Topics.SENSORS_RAW, TICK_QOS)
@@ -173,7 +176,6 @@ class SimBridgeNode(Node):
         self._distance_pub = self.create_publisher(Float32, Topics.PREDATOR_DISTANCE, TICK_QOS)
         self._obstacle_pub = self.create_publisher(Float32, Topics.OBSTACLE_DISTANCE, TICK_QOS)
         self._scenario_pub = self.create_publisher(Float32MultiArray, Topics.SCENARIO, TICK_QOS)
-        self._clock_pub = self.create_publisher(Clock, Topics.CLOCK, TICK_QOS)
         self._marker_pub = (
             self.create_publisher(Marker, Topics.PREDATOR_MARKER, TICK_QOS)
             if self.sim.predator is not None
