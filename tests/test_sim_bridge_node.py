@@ -134,12 +134,7 @@ def test_topics_place_every_link_and_the_predator_in_the_odom_frame(graph) -> No
     found through odom -> base_link -> ... -> tail_tip from the robot description and
     joint_states, lies predator_distance from the predator marker's surface."""
     from amos_common.names import Frames
-    from amos_description.frames import (
-        RobotFrames,
-        odometry_transform,
-        quaternion_multiply,
-        rotate,
-    )
+    from amos_description.frames import RobotFrames, odometry_transform, poses_in
     from amos_description.robot_model import SPRING_JOINT_NAMES, URDF_PATH
     from visualization_msgs.msg import Marker
 
@@ -161,17 +156,9 @@ def test_topics_place_every_link_and_the_predator_in_the_odom_frame(graph) -> No
     frames = RobotFrames.from_urdf(URDF_PATH)
     p, q = last.pose.pose.position, last.pose.pose.orientation
     base = odometry_transform((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
-    poses = {Frames.BASE: (np.array(base.translation), base.rotation)}
     joints = dict(zip(states[tick].name, states[tick].position))
-    pending = frames.static_transforms() + frames.moving_transforms(joints)
-    while pending:
-        for t in [t for t in pending if t.parent in poses]:
-            origin, rotation = poses[t.parent]
-            poses[t.child] = (
-                origin + rotate(rotation, t.translation),
-                quaternion_multiply(rotation, t.rotation),
-            )
-            pending.remove(t)
+    transforms = [base, *frames.static_transforms(), *frames.moving_transforms(joints)]
+    poses = poses_in(transforms, Frames.ODOM)
     tip = poses["tail_tip"][0]
     speaker = markers[tick].pose.position
     radius = markers[tick].scale.x / 2

@@ -11,7 +11,7 @@ import pytest
 from amos_common.names import Frames, Topics
 from amos_common.qos import LATCHED_QOS, TF_QOS
 from amos_common.robot import JOINT_NAMES
-from amos_description.frames import quaternion_multiply, rotate
+from amos_description.frames import Transform, poses_in
 from amos_description.robot_model import BASE_LINK, URDF_PATH
 from amos_description.state_publisher_node import StatePublisherNode
 from amos_testing import Commander, start_bridge
@@ -43,22 +43,14 @@ def _stamp(message) -> tuple[int, int]:
 
 def _chain(transforms: list) -> dict[str, tuple[np.ndarray, tuple]]:
     """Every frame's pose in the root frame of ``transforms`` (the one that is no child)."""
-    children = {t.child_frame_id for t in transforms}
-    (root,) = {t.header.frame_id for t in transforms} - children
-    poses = {root: (np.zeros(3), (0.0, 0.0, 0.0, 1.0))}
-    pending = list(transforms)
-    while pending:
-        ready = [t for t in pending if t.header.frame_id in poses]
-        assert ready, f"frames not connected to {root}: {[t.child_frame_id for t in pending]}"
-        for t in ready:
-            origin, rotation = poses[t.header.frame_id]
-            v, q = t.transform.translation, t.transform.rotation
-            poses[t.child_frame_id] = (
-                origin + rotate(rotation, (v.x, v.y, v.z)),
-                quaternion_multiply(rotation, (q.x, q.y, q.z, q.w)),
-            )
-            pending.remove(t)
-    return poses
+    (root,) = {t.header.frame_id for t in transforms} - {t.child_frame_id for t in transforms}
+    edges = []
+    for t in transforms:
+        v, q = t.transform.translation, t.transform.rotation
+        edges.append(
+            Transform(t.header.frame_id, t.child_frame_id, (v.x, v.y, v.z), (q.x, q.y, q.z, q.w))
+        )
+    return poses_in(edges, root)
 
 
 def test_live_frames_put_every_link_where_pybullet_has_it(graph) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -158,6 +158,33 @@ class RobotFrames:
             for j in self.movable
             if j.name in positions
         ]
+
+
+def poses_in(
+    transforms: Iterable[Transform], root: str
+) -> dict[str, tuple[np.ndarray, Quaternion]]:
+    """Every frame's pose in ``root`` (origin m, xyzw rotation), chaining the parent -> child
+    ``transforms`` out from ``root``, as a TF lookup does; ValueError for a frame that does
+    not reach ``root``."""
+    by_child = {t.child: t for t in transforms}
+    poses: dict[str, tuple[np.ndarray, Quaternion]] = {root: (np.zeros(3), (0.0, 0.0, 0.0, 1.0))}
+
+    def pose_of(frame: str, seen: tuple[str, ...] = ()) -> tuple[np.ndarray, Quaternion]:
+        if frame in poses:
+            return poses[frame]
+        if frame not in by_child or frame in seen:
+            raise ValueError(f"frame {frame!r} does not reach {root!r}")
+        transform = by_child[frame]
+        origin, orientation = pose_of(transform.parent, (*seen, frame))
+        poses[frame] = (
+            origin + rotate(orientation, transform.translation),
+            quaternion_multiply(orientation, transform.rotation),
+        )
+        return poses[frame]
+
+    for frame in by_child:
+        pose_of(frame)
+    return poses
 
 
 def with_prefix(transforms: Sequence[Transform], prefix: str) -> list[Transform]:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 from amos_common.names import Frames
-from amos_description.frames import quaternion_multiply, rotate
+from amos_description.frames import Transform, poses_in
 from amos_recorder.bag import BAG_FOLDER
 
 #: A frame in its parent: (parent, translation, xyzw rotation).
@@ -83,24 +83,8 @@ def read_frames(run_dir: Path) -> RecordedFrames:
 
 def positions_in(edges: Mapping[str, Edge], root: str = Frames.ODOM) -> dict[str, np.ndarray]:
     """Every frame's origin in ``root``, by chaining parent -> child transforms."""
-    poses: dict[str, tuple[np.ndarray, tuple[float, ...]]] = {
-        root: (np.zeros(3), (0.0, 0.0, 0.0, 1.0))
-    }
-
-    def pose_of(frame: str, seen: tuple[str, ...] = ()) -> tuple[np.ndarray, tuple[float, ...]]:
-        if frame in poses:
-            return poses[frame]
-        if frame not in edges or frame in seen:
-            raise ValueError(f"frame {frame!r} does not reach {root!r}")
-        parent, translation, rotation = edges[frame]
-        origin, orientation = pose_of(parent, (*seen, frame))
-        poses[frame] = (
-            origin + rotate(orientation, translation),
-            quaternion_multiply(orientation, rotation),
-        )
-        return poses[frame]
-
-    return {frame: pose_of(frame)[0] for frame in [*edges, root]}
+    transforms = [Transform(parent, child, v, q) for child, (parent, v, q) in edges.items()]
+    return {frame: pose[0] for frame, pose in poses_in(transforms, root).items()}
 
 
 #: Half the width of the close-up panels around base_link (m).

@@ -11,9 +11,8 @@ from amos_common.robot import JOINT_NAMES, LEGS
 from amos_description.frames import (
     RobotFrames,
     odometry_transform,
+    poses_in,
     quaternion_from_rpy,
-    quaternion_multiply,
-    rotate,
 )
 from amos_description.robot_model import (
     BASE_LINK,
@@ -34,18 +33,9 @@ BASE_ORIENTATION = quaternion_from_rpy(0.1, -0.2, 0.7)
 def _world_poses(frames: RobotFrames, positions: dict[str, float]) -> dict[str, tuple]:
     """Every link in the odom frame, by chaining odom -> base_link -> ... -> link."""
     odom = odometry_transform(BASE_POSITION, BASE_ORIENTATION)
-    poses = {odom.child: (np.array(odom.translation), odom.rotation)}
-    transforms = frames.static_transforms() + frames.moving_transforms(positions)
-    pending = list(transforms)
-    while pending:
-        for t in list(pending):
-            if t.parent in poses:
-                origin, rotation = poses[t.parent]
-                poses[t.child] = (
-                    origin + rotate(rotation, t.translation),
-                    quaternion_multiply(rotation, t.rotation),
-                )
-                pending.remove(t)
+    transforms = [odom, *frames.static_transforms(), *frames.moving_transforms(positions)]
+    poses = poses_in(transforms, Frames.ODOM)
+    del poses[Frames.ODOM]  # the links only, base_link first
     return poses
 
 
