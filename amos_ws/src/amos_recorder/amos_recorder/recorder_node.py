@@ -211,13 +211,7 @@ class RecorderNode(Node):
         if topic == Topics.CLOCK:  # a new tick: it and the rest of the tick are logged at it
             self._begin_tick(*_cdr_clock(data))
         elif topic == Topics.ODOM:
-            # The bridge publishes /clock first and the odometry next. An odometry of a tick not
-            # yet begun means that tick's /clock comes late (a clock reader that matched the
-            # bridge's writer only after the sample was written gets it again later): the
-            # odometry begins the tick, so that its values and its answer find their row.
-            sec, nanosec = _cdr_header_stamp(data, Odometry)
-            if sec * 1_000_000_000 + nanosec > self._begun_ns:
-                self._begin_tick(sec, nanosec)
+            self._on_odometry(data)
         stamp = self._tick_ns
         if topic in _FLOAT_COLUMNS:
             self.table.update(**{_FLOAT_COLUMNS[topic]: _cdr_float32(data)})
@@ -227,12 +221,20 @@ class RecorderNode(Node):
             if len(command.position) > _TC_INDEX:
                 answered = command.header.stamp.sec + command.header.stamp.nanosec * 1e-9
                 self.table.answer(answered, m_tc=command.position[_TC_INDEX])
-        elif topic == Topics.ODOM:
-            self._on_odom(*_cdr_odom_pose(data))
         elif topic == Topics.SCENARIO:
             self._on_scenario(deserialize_message(data, Float32MultiArray).data)
         if self._bag is not None:
             self._bag.write(self._full_names[topic], stamp, data)
+
+    def _on_odometry(self, data: bytes) -> None:
+        # The bridge publishes /clock first and the odometry next. An odometry of a tick not
+        # yet begun means that tick's /clock comes late (a clock reader that matched the
+        # bridge's writer only after the sample was written gets it again later): the
+        # odometry begins the tick, so that its values and its answer find their row.
+        sec, nanosec = _cdr_header_stamp(data, Odometry)
+        if sec * 1_000_000_000 + nanosec > self._begun_ns:
+            self._begin_tick(sec, nanosec)
+        self._on_odom(*_cdr_odom_pose(data))
 
     def _begin_tick(self, sec: int, nanosec: int) -> None:
         """Close the open row and open the tick at sec.nanosec; a tick already begun (its late
