@@ -35,6 +35,7 @@ import shutil
 
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from amos_common.names import frame_prefix
+from amos_description.robot_model import URDF_PATH
 from launch import LaunchContext, LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
@@ -139,7 +140,7 @@ def _graph(context: LaunchContext) -> list:
     state = {"use_sim_time": controller["use_sim_time"], "frame_prefix": prefix}
     if package == ROBOT_STATE_PUBLISHER[0]:
         # robot_state_publisher takes the description as a parameter; it has no params file.
-        state["robot_description"] = _description(context)
+        state["robot_description"] = URDF_PATH.read_text(encoding="utf-8")
         nodes.append(node(package, executable, state, files=()))
     else:
         nodes.append(node(package, executable, state))
@@ -167,12 +168,6 @@ def chosen_state_publisher(choice: str) -> tuple[str, str]:
     except PackageNotFoundError:
         return STATE_PUBLISHER
     return ROBOT_STATE_PUBLISHER
-
-
-def _description(context: LaunchContext) -> str:
-    share = FindPackageShare(STATE_PUBLISHER[0]).perform(context)
-    with open(os.path.join(share, "urdf", "amos.urdf"), encoding="utf-8") as handle:
-        return handle.read()
 
 
 def _rviz(context: LaunchContext, namespace: str, use_sim_time: bool):
