@@ -254,7 +254,7 @@ def test_corrupt_file_that_cannot_be_moved_is_still_reported(
     assert result.rho1 is None
     assert result.moved_to is None
     assert result.problem is not None
-    assert "could not move it aside" in result.problem
+    assert result.problem.endswith("; could not move it aside: Permission denied")
 
 
 def test_save_into_a_path_below_a_regular_file_raises_oserror(tmp_path: Path) -> None:

@@ -103,20 +103,6 @@ def test_the_first_file_moved_aside_after_corrupt_is_corrupt_1(store: WeightStor
     assert store.load().moved_to == store.path.with_name("rho1.json.corrupt.1")
 
 
-def test_a_file_that_cannot_be_moved_aside_is_reported_with_the_systems_reason(
-    store: WeightStore, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    store.path.write_text("garbage")
-
-    def refuse(*args: object) -> None:
-        raise PermissionError(13, "Permission denied")
-
-    monkeypatch.setattr(os, "rename", refuse)
-    problem = store.load().problem
-    assert problem is not None
-    assert problem.endswith("; could not move it aside: Permission denied")
-
-
 def test_without_an_environment_given_the_process_environment_is_used(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
