@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import contextlib
 import faulthandler
+import functools
 import os
 import signal
+import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -82,6 +84,9 @@ class StopSignals:
     process when the executor is destroyed ("Destroying callback manager with callbacks
     remaining", exit -6). With these the main thread finishes what it is doing, then tears the
     node down and shuts the context down itself, in that order. Install from the main thread.
+
+    A Python handler runs only when the main thread runs Python, and the stop is acted on only
+    when the executor's spin returns; :meth:`watch` covers the time a spin does not return.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -89,6 +94,11 @@ class StopSignals:
     def __init__(self) -> None:
         self.received: int | None = None
         self._previous: dict[int, Any] = {}
+        self._lock = threading.Lock()
+        self._wake: Callable[[], object] | None = None
+        self._watcher: threading.Thread | None = None
+        self._write_fd: int | None = None
+        self._previous_wakeup_fd = -1
 
     def __enter__(self) -> StopSignals:
         for signum in self.SIGNALS:
@@ -96,6 +106,7 @@ class StopSignals:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
+        self.unwatch()
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
         self._previous.clear()
@@ -103,13 +114,58 @@ class StopSignals:
     def requested(self) -> bool:
         return self.received is not None
 
+    def watch(self, wake: Callable[[], object], deadline_s: float) -> None:
+        """From now on a stop signal is also seen by a thread of its own, at once, whatever the
+        main thread is doing (through the signal module's wakeup fd): it records the signal,
+        calls ``wake()`` (which should make the executor's spin return) and arms a deadline: if
+        the process has not ended ``deadline_s`` later (a main thread stuck in a callback or in
+        a spin that never returns), faulthandler prints every thread's stack and exits with
+        status 1. Call from the main thread; :meth:`unwatch` ends it."""
+        read_fd, self._write_fd = os.pipe()
+        os.set_blocking(self._write_fd, False)
+        self._wake = wake
+        self._previous_wakeup_fd = signal.set_wakeup_fd(self._write_fd, warn_on_full_buffer=False)
+        self._watcher = threading.Thread(
+            target=self._watch, args=(read_fd, deadline_s), name="amos-stop-watch", daemon=True
+        )
+        self._watcher.start()
+
+    def unwatch(self) -> None:
+        """End :meth:`watch`; once this returns, ``wake`` is not called again."""
+        if self._watcher is None:
+            return
+        with self._lock:
+            self._wake = None
+        signal.set_wakeup_fd(self._previous_wakeup_fd)
+        os.close(self._write_fd)  # the watcher's read sees the end of the pipe
+        self._watcher.join()
+        self._watcher = None
+
+    def _watch(self, read_fd: int, deadline_s: float) -> None:
+        with open(read_fd, "rb", buffering=0) as pipe:
+            while data := pipe.read(1):
+                if data[0] not in self.SIGNALS:
+                    continue
+                if self.received is None:
+                    self.received = data[0]
+                with self._lock:
+                    if self._wake is None:
+                        return
+                    faulthandler.dump_traceback_later(deadline_s, exit=True)
+                    self._wake()
+
     def _on_signal(self, signum: int, _frame: object) -> None:
         self.received = signum
 
 
-#: Seconds a node may take from the end of spinning to the end of its teardown (closing, which
-#: stores rho1 or finishes the recording, then the middleware); past it the process prints the
-#: stacks of all its threads and exits with status 1.
+def _nothing() -> None:
+    """A task that does nothing: queued, it makes the executor's spin_once return."""
+
+
+#: Seconds a node may take from a stop signal to the end of spinning, and again from the end of
+#: spinning to the end of its teardown (closing, which stores rho1 or finishes the recording,
+#: then the middleware); past either, the process prints the stacks of all its threads and
+#: exits with status 1.
 STOP_TIMEOUT_S = 10.0
 
 
@@ -150,6 +206,9 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: list[str] | No
             executor = make_executor(kind=kind)
             for node in nodes:
                 executor.add_node(node)
+            stop.watch(
+                wake=functools.partial(executor.create_task, _nothing), deadline_s=STOP_TIMEOUT_S
+            )
             spin_forever(executor, stop_requested=stop.requested)
             if stop.received is not None:
                 for node in nodes:
@@ -172,6 +231,7 @@ def run_nodes(node_factories: Sequence[Callable[[], Node]], args: list[str] | No
             # The last resort of a stop that hangs (a middleware teardown that never returns):
             # faulthandler's own thread, which needs no GIL, prints every thread's stack and
             # exits with status 1. Armed once the nodes stop spinning, whatever the reason.
+            stop.unwatch()
             faulthandler.dump_traceback_later(STOP_TIMEOUT_S, exit=True)
             tear_down(executor, nodes)
             faulthandler.cancel_dump_traceback_later()

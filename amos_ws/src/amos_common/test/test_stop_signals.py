@@ -117,3 +117,106 @@ def test_a_stop_that_hangs_ends_with_every_stack_and_status_1() -> None:
     assert completed.returncode == 1, output
     assert "Timeout (0:00:01)!" in output, output
     assert "in close" in output and "in tear_down" in output, output
+
+
+def _start_script(script: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-c", script, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def _signal_after(process: subprocess.Popen, line: str, signum: int) -> str:
+    """Send ``signum`` once the script has printed ``line``; its whole output once it ended
+    (the 60 s timeout is far above the few seconds a stop may take here)."""
+    seen = []
+    for printed in process.stdout:
+        seen.append(printed)
+        if printed.strip() == line:
+            break
+    process.send_signal(signum)
+    rest, _ = process.communicate(timeout=60)
+    return "".join(seen) + rest
+
+
+# The spin does not return by itself within the test: nothing to do, and a timeout of 600 s
+# (SPIN_PERIOD_S; without one, rclpy 7.1's EventsExecutor polls and holds its queue). The line
+# "spinning" comes after the loop has looked for a stop, just before the spin that blocks; a
+# stop then reaches the loop only if the executor is woken.
+NODE_IN_A_SPIN_THAT_DOES_NOT_RETURN = textwrap.dedent(
+    """
+    import sys
+    import amos_common.lifecycle as lifecycle
+    from rclpy.node import Node
+
+    class Idle(Node):
+        def __init__(self):
+            super().__init__("idle_in_spin", namespace=sys.argv[1])
+
+        def close(self):
+            print("closed", flush=True)
+
+    class AnnouncedSpin:
+        def __init__(self, executor):
+            self.executor = executor
+            self.context = executor.context
+
+        def spin_once(self, timeout_sec=None):
+            print("spinning", flush=True)
+            self.executor.spin_once(timeout_sec=timeout_sec)
+
+    spin_forever = lifecycle.spin_forever
+    lifecycle.spin_forever = lambda executor, stop_requested: spin_forever(
+        AnnouncedSpin(executor), stop_requested=stop_requested
+    )
+    lifecycle.SPIN_PERIOD_S = 600.0
+    lifecycle.STOP_TIMEOUT_S = 3.0
+    raise SystemExit(lifecycle.run_node(Idle))
+    """
+)
+
+
+@pytest.mark.parametrize("executor", ["events", "single"])
+def test_a_signal_wakes_a_spin_that_would_not_return(
+    executor: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The stop watcher wakes the executor: the node stops cleanly, status 0, where the Python
+    handler alone would leave it in the spin until the deadline (status 1)."""
+    monkeypatch.setenv("AMOS_EXECUTOR", executor)
+    process = _start_script(NODE_IN_A_SPIN_THAT_DOES_NOT_RETURN, unique_namespace())
+    output = _signal_after(process, "spinning", signal.SIGTERM)
+    assert process.returncode == 0, output
+    assert output.index("SIGTERM: stopping") < output.index("closed"), output
+
+
+NODE_STUCK_IN_A_CALLBACK = textwrap.dedent(
+    """
+    import sys, threading
+    import amos_common.lifecycle as lifecycle
+    from rclpy.node import Node
+
+    class StuckInATimer(Node):
+        def __init__(self):
+            super().__init__("stuck_in_a_timer", namespace=sys.argv[1])
+            self.create_timer(0.01, self.stuck_callback)
+
+        def stuck_callback(self):
+            print("stuck", flush=True)
+            threading.Event().wait()  # stands for a callback that never returns
+
+    lifecycle.STOP_TIMEOUT_S = 1.0
+    raise SystemExit(lifecycle.run_node(StuckInATimer))
+    """
+)
+
+
+def test_a_signal_to_a_node_stuck_in_a_callback_ends_it_with_every_stack_and_status_1() -> None:
+    """The main thread never returns to the loop; the watcher's deadline still ends the process,
+    and the stacks say where it was stuck."""
+    process = _start_script(NODE_STUCK_IN_A_CALLBACK, unique_namespace())
+    output = _signal_after(process, "stuck", signal.SIGINT)
+    assert process.returncode == 1, output
+    assert "Timeout (0:00:01)!" in output, output
+    assert "in stuck_callback" in output, output
