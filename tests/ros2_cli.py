@@ -104,6 +104,10 @@ def ros2(
     return result
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 class Background:
     """A command in a process group of its own, stopped by a signal to the whole group."""
 
@@ -116,6 +120,8 @@ class Background:
             stdout=self._log,
             stderr=subprocess.STDOUT,
             start_new_session=True,
+            # A shell's background job inherits SIGINT ignored; Ctrl-C must reach this one.
+            preexec_fn=_default_sigint,
         )
 
     def output(self) -> str:
