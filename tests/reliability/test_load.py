@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import collections
 import contextlib
+import itertools
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -86,11 +88,21 @@ def test_realtime_graph_answers_every_tick_with_the_other_core_busy(
         stamps = (_nanoseconds(c.header.stamp) for c in commands)
         return sorted(t for t in stamps if first < t <= last)
 
-    # cpg_node stamps each command with its tick's /clock: each tick answered exactly once
-    # (answers still in flight at the end of the window are waited for).
-    with contextlib.suppress(AssertionError):  # the comparison below shows what is missing
-        graph.spin_until(lambda: set(window) <= set(answered()), timeout_s=30)
-    assert answered() == window, sorted(set(window) ^ set(answered()))
+    # cpg_node stamps each command with the newest /clock it has heard of: its own tick's, or,
+    # when the inputs of tick k come after tick k + 1's /clock (a chain slower than one tick,
+    # seen once in a loaded CI run), tick k + 1's (docs/interfaces.md, Tick identity). So each
+    # tick is answered exactly once, and a tick without an answer of its own stamp has one
+    # more answer stamped with the tick after it. (Answers still in flight at the end of the
+    # window are waited for.)
+    with contextlib.suppress(AssertionError):  # the comparisons below show what is missing
+        graph.spin_until(lambda: len(answered()) >= len(window), timeout_s=30)
+    got = answered()
+    assert len(got) == len(window), sorted(set(window) ^ set(got))
+    missing = collections.Counter(window) - collections.Counter(got)
+    extra = collections.Counter(got) - collections.Counter(window)
+    after = dict(itertools.pairwise(window))
+    late = collections.Counter(after.get(tick) for tick in missing.elements())
+    assert late == extra, f"ticks unanswered {sorted(missing)}, answers extra {sorted(extra)}"
 
 
 def _nanoseconds(stamp: Time) -> int:
