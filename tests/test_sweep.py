@@ -48,7 +48,9 @@ def test_two_runs_at_once_each_in_its_own_domain_with_one_row_each(first_sweep) 
     # One paired attack: the US onset while the sound plays adds exactly mu (model.md §2).
     assert [row["rho1_final"] for row in rows] == pytest.approx([0.35, 1.0], abs=1e-5)
     assert rows[0]["domain"] != rows[1]["domain"]
-    # Both were running at once: each started before the other finished.
+    # Both were running at once: each started before the other finished. Wall-clock stamps, but
+    # not a race with the machine's speed: two runs on two workers start together, and a slower
+    # machine only lengthens the overlap; this fails only when one waits for the other.
     assert max(r["started_at"] for r in rows) < min(r["finished_at"] for r in rows)
     table = read_csv(out / "sweep.csv")
     assert [row["run_id"] for row in table] == [row["run_id"] for row in rows]
