@@ -96,7 +96,7 @@ class ScenarioConfig:
         0.10, "stand-off: the speaker stops this far behind the tail tip (inside IR7's range)", "m"
     )
     min_progress_m: float = described(
-        0.01, "closing in means a new smallest distance by at least this much", "m"
+        0.01, "closing in means a new smallest distance, closer by more than this much", "m"
     )
     retreat_speed_m_s: float = described(0.3, "speed of the speaker's retreat", "m/s")
     retreat_distance_m: float = described(1.5, "a retreat ends this far from the robot", "m")

@@ -129,7 +129,7 @@ class ApproachMonitor:
     def __post_init__(self) -> None:
         #: pursuit: the timeout has passed and the speaker closes in fast.
         self.lunging = False
-        #: Closing in = a new smallest distance, by at least min_progress_m.
+        #: Closing in = a new smallest distance, closer by more than min_progress_m.
         self.min_distance_m = self.start_distance_m
         self.last_progress = self.start_time
         #: The exact closest approach so far (for the outrun margin).

@@ -27,7 +27,7 @@
     scenario.pause_s: 4.0  # pause between the end of a retreat and the next attack [s] (read-only)
     scenario.first_attack_at_s: 3.0  # sim time of the first attack [s] (read-only)
     scenario.stop_distance_m: 0.1  # stand-off: the speaker stops this far behind the tail tip (inside IR7's range) [m] (read-only)
-    scenario.min_progress_m: 0.01  # closing in means a new smallest distance by at least this much [m] (read-only)
+    scenario.min_progress_m: 0.01  # closing in means a new smallest distance, closer by more than this much [m] (read-only)
     scenario.retreat_speed_m_s: 0.3  # speed of the speaker's retreat [m/s] (read-only)
     scenario.retreat_distance_m: 1.5  # a retreat ends this far from the robot [m] (read-only)
     scenario.sound_level: 1.0  # sound level of the speaker (1 = the reference the AW mapping is calibrated for) (read-only)

@@ -112,6 +112,25 @@ def test_the_give_up_rules_clock_starts_at_the_approach() -> None:
     assert endings == ["none"] * 9 + ["timeout"]
 
 
+def test_closing_in_by_exactly_min_progress_m_is_no_progress() -> None:
+    """Progress is a new smallest distance closer by more than min_progress_m: a speaker that
+    comes exactly 0.25 m closer (1.0 -> 0.75, exact in binary) has not closed in, so the
+    give-up clock still runs from the start and it gives up at give_up_after_s (1 s)."""
+    watch = ApproachMonitor(
+        rule="give_up",
+        start_time=0.0,
+        start_distance_m=1.0,
+        stand_off_m=0.1,
+        give_up_after_s=1.0,
+        max_attack_s=40.0,
+        min_progress_m=0.25,
+        outrun_margin_m=0.3,
+        pursuit_timeout_s=30.0,
+    )
+    assert watch.update(0.5, 0.75) == "none"
+    assert watch.update(1.0, 0.75) == "gave_up"
+
+
 @pytest.mark.parametrize(
     ("sound_duration_s", "approach_s", "length"),
     [(2.0, 7.5, 2.0), (0.5, 7.5, 0.5), (0.0, 7.5, 7.5), (0.0, 0.5, 0.5), (0.0, -1.0, 0.0)],
