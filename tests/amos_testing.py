@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from amos_bench.common import descendants
 from amos_common.lifecycle import make_executor, tear_down
 from amos_common.names import Topics
 from amos_common.qos import TICK_QOS
@@ -380,6 +381,20 @@ def start_bridge(graph: Graph, **parameters: Any) -> Any:
         "stop_when_finished": False,
     }
     return graph.add(SimBridgeNode, **{**defaults, **parameters})
+
+
+def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """SIGSTOP ``process`` and wait until the kernel has stopped it and every process under it
+    ('T' in /proc/PID/stat): a bounded wait of microseconds, not a guess at a duration."""
+    process.send_signal(signal.SIGSTOP)
+    deadline = time.monotonic() + timeout_s
+    while not all(_state(pid) in ("T", "t") for pid in descendants(process.pid)):
+        assert time.monotonic() < deadline, f"process {process.pid} did not stop"
+
+
+def _state(pid: int) -> str:
+    with open(f"/proc/{pid}/stat") as handle:
+        return handle.read().rsplit(")", 1)[1].split()[0]
 
 
 class NodeProcess:

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import collections
 import contextlib
-import itertools
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -74,10 +72,20 @@ def test_realtime_graph_answers_every_tick_with_the_other_core_busy(
     probe = graph.probe()
     ticks = probe.record(Topics.CLOCK, Clock)
     commands = probe.record(Topics.JOINT_COMMANDS, JointState)
-    # The graph runs, and this probe hears both ends of it.
-    graph.spin_until(lambda: len(commands) >= TICK_RATE_HZ and len(ticks) > 0, timeout_s=60)
+
+    def caught_up() -> bool:
+        """The newest answer is stamped with the newest tick: none is late just now."""
+        return bool(commands and ticks) and commands[-1].header.stamp == ticks[-1].clock
+
+    # cpg_node stamps each command with the newest /clock it has heard of: its tick's, or when
+    # the inputs of tick k come after later ticks' /clock (a chain slower than a tick: in one
+    # CI run four ticks came late and their four answers carried the fifth's stamp), the newest
+    # (docs/interfaces.md, Tick identity). So the window runs from a tick the chain had caught
+    # up with to another: then every answer to the window is stamped within it.
+    graph.spin_until(lambda: len(commands) >= TICK_RATE_HZ and caught_up(), timeout_s=60)
     first = _nanoseconds(ticks[-1].clock)
     graph.spin_until(lambda: _nanoseconds(ticks[-1].clock) >= first + LOADED_S * 1e9, 120)
+    graph.spin_until(caught_up, timeout_s=60)
     last = _nanoseconds(ticks[-1].clock)
     # The ticks the bridge published in the window, by their /clock stamps: every one of them
     # (a reliable subscription of depth 100 loses none), one per 1/14 s of simulated time.
@@ -86,23 +94,17 @@ def test_realtime_graph_answers_every_tick_with_the_other_core_busy(
 
     def answered() -> list[int]:
         stamps = (_nanoseconds(c.header.stamp) for c in commands)
-        return sorted(t for t in stamps if first < t <= last)
+        return [t for t in stamps if first < t <= last]
 
-    # cpg_node stamps each command with the newest /clock it has heard of: its own tick's, or,
-    # when the inputs of tick k come after tick k + 1's /clock (a chain slower than one tick,
-    # seen once in a loaded CI run), tick k + 1's (docs/interfaces.md, Tick identity). So each
-    # tick is answered exactly once, and a tick without an answer of its own stamp has one
-    # more answer stamped with the tick after it. (Answers still in flight at the end of the
-    # window are waited for.)
+    # As many answers as ticks (none lost), in order, none stamped before its tick. (An answer
+    # still in flight at the end of the window is waited for.)
     with contextlib.suppress(AssertionError):  # the comparisons below show what is missing
         graph.spin_until(lambda: len(answered()) >= len(window), timeout_s=30)
     got = answered()
     assert len(got) == len(window), sorted(set(window) ^ set(got))
-    missing = collections.Counter(window) - collections.Counter(got)
-    extra = collections.Counter(got) - collections.Counter(window)
-    after = dict(itertools.pairwise(window))
-    late = collections.Counter(after.get(tick) for tick in missing.elements())
-    assert late == extra, f"ticks unanswered {sorted(missing)}, answers extra {sorted(extra)}"
+    assert got == sorted(got), "answers out of order"
+    early = [(tick, answer) for tick, answer in zip(window, got) if answer < tick]
+    assert early == [], "answers stamped before their tick"
 
 
 def _nanoseconds(stamp: Time) -> int:

@@ -15,14 +15,13 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from amos_bench.common import descendants
 from amos_common.names import TICK_RATE_HZ, NodeNames, Topics
 from amos_common.robot import JOINT_NAMES
 from amos_experiment.experiment import CONTROLLER_TOPICS
 from amos_experiment.node_launch import PACKAGES
 from amos_recorder.recorder_node import RecorderNode
 from amos_sim_bridge.sim_bridge_node import SimBridgeNode, _stamp
-from amos_testing import Graph, NodeProcess, query
+from amos_testing import Graph, NodeProcess, query, stop_process
 from sensor_msgs.msg import JointState
 
 pytestmark = [pytest.mark.reliability, pytest.mark.graph, pytest.mark.slow]
@@ -186,15 +185,6 @@ def test_a_burst_of_stray_commands_mid_run_changes_nothing(undisturbed, tmp_path
     assert state["stray_commands"] == 20 and state["lockstep_timeouts"] == 0
 
 
-def _stopped(pid: int) -> bool:
-    """Every process of the node (its launcher too) is stopped ('T' in /proc/PID/stat)."""
-    for current in descendants(pid):
-        with open(f"/proc/{current}/stat") as handle:
-            if handle.read().rsplit(")", 1)[1].split()[0] not in ("T", "t"):
-                return False
-    return True
-
-
 def test_a_learner_stalled_for_3_s_in_lockstep_learns_the_same(undisturbed, tmp_path) -> None:
     """SIGSTOP the ico_node process for 3 s of wall time (longer than input_timeout_s, 1 s)
     just before the tick of the paired US onset, then SIGCONT: the graph waits for it, and the
@@ -208,11 +198,7 @@ def test_a_learner_stalled_for_3_s_in_lockstep_learns_the_same(undisturbed, tmp_
         if tick != onset or pause:
             return
         process = state["processes"][NodeNames.ICO].process
-        process.send_signal(signal.SIGSTOP)
-        # A bounded wait for the kernel to stop it (microseconds), not a guess at a duration.
-        deadline = time.monotonic() + 10.0
-        while not _stopped(process.pid):
-            assert time.monotonic() < deadline, "ico_node did not stop"
+        stop_process(process)
         pause["stopped_at"] = time.monotonic()
 
     def resume(state: dict) -> None:
