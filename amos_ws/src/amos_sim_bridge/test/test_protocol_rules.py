@@ -94,20 +94,30 @@ def test_the_lunge_comes_at_exactly_pursuit_timeout_s_and_restarts_the_give_up_c
     assert watch.update(31.0, outside - 0.0009) == "timeout"
 
 
-def test_the_give_up_rules_clock_starts_at_the_approach() -> None:
-    """max_attack_s counts from start_time, not from 0: an approach that starts at t = 100 s
-    and keeps closing in (0.1 m/s, progress every tick) ends as timeout at 105 s, not before."""
-    watch = ApproachMonitor(
+def _give_up(
+    start_time: float,
+    give_up_after_s: float,
+    max_attack_s: float = 40.0,
+    min_progress_m: float = 0.001,
+) -> ApproachMonitor:
+    """The give_up rule's monitor of an approach that starts 1.0 m away."""
+    return ApproachMonitor(
         rule="give_up",
-        start_time=100.0,
+        start_time=start_time,
         start_distance_m=1.0,
         stand_off_m=0.1,
-        give_up_after_s=2.5,
-        max_attack_s=5.0,
-        min_progress_m=0.001,
+        give_up_after_s=give_up_after_s,
+        max_attack_s=max_attack_s,
+        min_progress_m=min_progress_m,
         outrun_margin_m=0.3,
         pursuit_timeout_s=30.0,
     )
+
+
+def test_the_give_up_rules_clock_starts_at_the_approach() -> None:
+    """max_attack_s counts from start_time, not from 0: an approach that starts at t = 100 s
+    and keeps closing in (0.1 m/s, progress every tick) ends as timeout at 105 s, not before."""
+    watch = _give_up(start_time=100.0, give_up_after_s=2.5, max_attack_s=5.0)
     endings = [watch.update(100.0 + 0.5 * k, 1.0 - 0.05 * k) for k in range(1, 11)]
     assert endings == ["none"] * 9 + ["timeout"]
 
@@ -116,17 +126,7 @@ def test_closing_in_by_exactly_min_progress_m_is_no_progress() -> None:
     """Progress is a new smallest distance closer by more than min_progress_m: a speaker that
     comes exactly 0.25 m closer (1.0 -> 0.75, exact in binary) has not closed in, so the
     give-up clock still runs from the start and it gives up at give_up_after_s (1 s)."""
-    watch = ApproachMonitor(
-        rule="give_up",
-        start_time=0.0,
-        start_distance_m=1.0,
-        stand_off_m=0.1,
-        give_up_after_s=1.0,
-        max_attack_s=40.0,
-        min_progress_m=0.25,
-        outrun_margin_m=0.3,
-        pursuit_timeout_s=30.0,
-    )
+    watch = _give_up(start_time=0.0, give_up_after_s=1.0, min_progress_m=0.25)
     assert watch.update(0.5, 0.75) == "none"
     assert watch.update(1.0, 0.75) == "gave_up"
 
