@@ -57,6 +57,12 @@ def test_the_run_id_names_the_point_and_the_seed_and_hashes_what_makes_the_run()
         assert RunSpec(**{**vars(SPEC), **change}).run_id() != run_id
 
 
+def test_the_run_id_is_the_one_earlier_sweeps_gave_the_same_run() -> None:
+    # A regression pin, taken from this code at 631c62f: a sweep resumes by run id, so the
+    # hash (of the spec's JSON with its keys sorted) must not change between versions.
+    assert SPEC.run_id() == "mu-0.3_input_filter-none_seed-4_d4d8be2e"
+
+
 def test_the_experiment_config_puts_each_value_where_its_dimension_says() -> None:
     config = SPEC.experiment_config()
     assert (config.seed, config.attacks, config.mu) == (4, 2, 0.3)
@@ -65,6 +71,9 @@ def test_the_experiment_config_puts_each_value_where_its_dimension_says() -> Non
     assert config.stop_when_learned is True
     assert config.draw_figure is True  # a kept recording gets its figure
     assert config.timeout_s == 60.0
+    other = RunSpec(values=(("approach_speed", 0.2),), seed=1, attacks=1).experiment_config()
+    assert other.bridge_parameters == {"scenario.approach_speed_m_s": 0.2}
+    assert other.draw_figure is False  # no recording kept, no figure drawn
 
 
 def test_a_grid_runs_every_point_in_order_with_the_seeds_innermost() -> None:
@@ -130,6 +139,7 @@ def test_a_row_holds_the_spec_the_figures_and_the_error_on_one_line() -> None:
         (3599.0, "59:59"),
         (3600.0, "1:00:00"),
         (3725.0, "1:02:05"),
+        (7140.0, "1:59:00"),
         (36000.0, "10:00:00"),
     ],
 )
@@ -147,6 +157,8 @@ def test_the_progress_line_shows_the_bar_the_counts_and_the_times() -> None:
     )
     empty = Progress(total=0, resumed=0, stream=io.StringIO(), width=4)
     assert empty.line(now=empty.started).startswith("[####] 0/0 runs")
+    default = Progress(total=1, resumed=0, stream=io.StringIO())
+    assert default.line(now=default.started).startswith("[" + "-" * 30 + "] 0/1 runs")
 
 
 def test_there_is_no_eta_before_a_run_of_this_session_has_finished() -> None:
