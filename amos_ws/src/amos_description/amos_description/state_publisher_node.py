@@ -54,8 +54,7 @@ class StatePublisherNode(Node):
         self._static_pub = self.create_publisher(TFMessage, Topics.TF_STATIC, LATCHED_QOS)
         self._tf_pub = self.create_publisher(TFMessage, Topics.TF, TF_QOS)
         self.params = ValidatedParameters(self, PARAMETERS, check=self._check, apply=self._apply)
-        self._prefix = ""
-        self._apply(self.params.values)
+        self._apply(self.params.values)  # sets self._prefix
         self._description_pub.publish(String(data=self._description))
         self.create_subscription(JointState, Topics.JOINT_STATES, self._on_joint_states, TICK_QOS)
         self._diagnostics = DiagnosticsPublisher(self, self._report)
