@@ -157,11 +157,16 @@ def test_torque_on_starts_at_the_present_posture_and_ramps_to_standing_without_a
     assert all(rig.torque(i) == 1 for i in IDS)
     # Bus Watchdog armed: 0.3 s in 20 ms units.
     assert all(rig.bus.servo(i).get(BUS_WATCHDOG) == 15 for i in IDS)
+    # A sync write has no reply: the emulator may apply the ramp's last goal a moment after
+    # the bridge has called itself armed, so the ramp ends when both are true.
     rig.wait_for(
-        lambda: goals.append(rig.goal(1)) or rig.node.supervisor.mode.value == "armed", "ramp"
+        lambda: (
+            goals.append(rig.goal(1))
+            or (rig.node.supervisor.mode.value == "armed" and goals[-1] == 2048)
+        ),
+        "ramp ending armed at the standing goal (2048)",
     )
     assert goals[0] == 2048 + COUNTS_0_3_RAD  # goal = present: no jump at torque on
-    assert goals[-1] == 2048
     steps = np.abs(np.diff(goals))
     # 0.3 rad over 0.5 s with a smooth ramp (slope at most 1.5 of 3s^2 - 2s^3): a step is at
     # most 1.5 * 196 counts * (time since the last write / 0.5 s), 42 counts for a tick on time
@@ -296,7 +301,12 @@ def test_a_voltage_drop_is_an_input_voltage_error_named_on_diagnostics(rig) -> N
 
 def test_diagnostics_carry_each_servo_the_bus_time_overruns_torque_and_watchdog(rig) -> None:
     rig.arm()
-    rig.wait_for(lambda: len(rig.diagnostics) >= 2, "two reports")
+    armed_at = time.time()  # reports come once a second: wait for one made after the arming
+
+    def stamped(message: DiagnosticArray) -> float:
+        return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+    rig.wait_for(lambda: rig.diagnostics and stamped(rig.diagnostics[-1]) > armed_at, "a report")
     values = {kv.key: kv.value for kv in rig.diagnostics[-1].status[0].values}
     for joint in JOINT_NAMES:
         assert values[f"{joint}.temperature_c"] == "30"  # the emulator's servos stay at 30 °C

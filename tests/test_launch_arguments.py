@@ -112,18 +112,16 @@ def test_respawn_starts_a_dead_node_again_and_ico_node_restores_its_weight(env, 
     command = _launch(namespace, "predator:=false", "respawn:=true")
     with background(command, env, tmp_path / "launch.log") as launch:
 
-        def ico_pids() -> list[int]:
-            return [
-                pid
-                for pid in processes_with(f"__ns:=/{namespace}")
-                if "lib/amos_learning/ico_node" in open(f"/proc/{pid}/cmdline").read()
-            ]
+        def ico_pids() -> set[int]:
+            # Each call reads /proc once: a process may end between two reads.
+            in_graph = processes_with(f"__ns:=/{namespace}")
+            return set(in_graph) & set(processes_with("lib/amos_learning/ico_node"))
 
         wait_until(lambda: len(ico_pids()) == 1, "ico_node")
-        first = ico_pids()[0]
+        (first,) = ico_pids()
         assert latched_rho1(env, namespace) == pytest.approx(0.7)
         os.kill(first, signal.SIGKILL)  # a crash: no chance to store anything
-        wait_until(lambda: ico_pids() and ico_pids()[0] != first, "ico_node started again")
+        wait_until(lambda: ico_pids() - {first}, "ico_node started again")
         assert latched_rho1(env, namespace) == pytest.approx(0.7)
         _stop(launch, namespace)
 
