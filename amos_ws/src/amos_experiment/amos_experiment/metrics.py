@@ -29,6 +29,7 @@ Definitions (also in the README):
   the run's figures are then not to be trusted (the sweep repeats such runs).
 - When the table has the scenario's per-attack approach speed (``approach_speed``), each attack's
   escape is judged against it; otherwise against ``escape_speed_m_s``.
+- Each figure is rounded as docs/experiment.md states ("precision").
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from amos_common.names import SCENARIO_PHASES
+from amos_common.names import ATTACK_ENDINGS, SCENARIO_PHASES
 from amos_experiment.metrics import ESCAPE_WINDOW_S, attack_metrics, summary
 
 RATE = 14.0
@@ -116,3 +116,19 @@ def test_a_recording_with_a_gap_reports_the_ticks_it_lacks() -> None:
         gap, profile="escape", mu=0.35, seed=0, wall_time_s=12.0, escape_speed_m_s=ESCAPE
     )
     assert (report["ticks_recorded"], report["ticks_missing"]) == (163, 5)
+
+
+def test_the_totals_count_paired_onsets_and_timeouts_over_the_attacks() -> None:
+    # Caught twice (a US each, the CS on throughout: both paired), then one escape with no US;
+    # the first attack timed out, the other two did not.
+    columns = synthetic_run([{"us_at": 5.0}, {"us_at": 4.0}, {"fast_at": 1.0}])
+    endings = ("timeout", "caught", "outrun")
+    columns["ended_by"] = [
+        float(ATTACK_ENDINGS.index(endings[int(k) - 1])) for k in columns["attack"]
+    ]
+    result = summary(
+        columns, profile="escape", mu=0.35, seed=1, wall_time_s=1.0, escape_speed_m_s=ESCAPE
+    )
+    assert [a["ended_by"] for a in result["attacks"]] == list(endings)
+    assert (result["us_onsets_total"], result["paired_us_onsets_total"]) == (2, 2)
+    assert result["timeouts"] == 1

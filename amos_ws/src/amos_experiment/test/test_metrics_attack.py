@@ -122,3 +122,89 @@ def test_every_figure_of_one_attack_worked_by_hand() -> None:
         "approach_speed_m_s": 0.3,
         "ended_by": "caught",
     }
+
+
+def test_an_attack_without_a_finite_distance_or_a_sound_column_has_none_for_them() -> None:
+    columns = _table(**{**ATTACK, "distance": [math.inf] * 8})
+    [attack] = attack_metrics(columns, 0.3)
+    assert attack["min_distance_m"] is None
+    assert (attack["sound_onset_to_us_s"], attack["sound_offset_to_us_s"]) == (None, None)
+
+
+def _fast_from_row_4(**changes) -> dict:
+    """ATTACK with the robot fast from row 4: the mean over the last 3 ticks (1.6 s at 0.5 s
+    ticks) is (0.05 + 0.5 + 0.5)/3 = 0.35 there, above 0.3, and 0.2 at row 3."""
+    columns = _table(**ATTACK, approach_speed=[0.3] * 8)
+    columns.update(forward_speed=[0.05] * 3 + [0.5] * 5, **changes)
+    return columns
+
+
+@pytest.mark.parametrize(
+    ("cs", "with_the_cs"),
+    [
+        ([0.0] * 4 + [1.0, 0.0, 0.0, 0.0], True),  # on at the escape's first tick only
+        ([0.0] * 5 + [1.0, 0.0, 0.0], False),  # on only at the escape's second tick
+        ([0.0] * 4 + [0.5, 0.0, 0.0, 0.0], True),  # 0.5 counts as on
+    ],
+)
+def test_the_cs_is_judged_at_the_escapes_first_tick(cs, with_the_cs) -> None:
+    columns = _fast_from_row_4(cs=cs, us=[0.0] * 8)  # no US: only the CS decides
+    [attack] = attack_metrics(columns, 0.3)
+    assert attack["escape_lead_s"] == 0.5  # the attack's end (2.5 s) - the escape (2.0 s)
+    assert attack["cs_escape"] is with_the_cs
+
+
+@pytest.mark.parametrize(("us_onset_row", "cs_escape"), [(5, True), (4, False)])
+def test_an_escape_is_on_the_cs_only_if_it_began_before_the_first_us(
+    us_onset_row, cs_escape
+) -> None:
+    # Fast from row 4 (2.0 s), the CS on throughout the attack: a US at 2.5 s came after the
+    # escape began; one at 2.0 s came with it, and the escape is the reflex's.
+    us = [0.0] * 8
+    us[us_onset_row] = 1.0
+    columns = _fast_from_row_4(cs=[0.0] + [1.0] * 7, us=us)
+    assert attack_metrics(columns, 0.3)[0]["cs_escape"] is cs_escape
+
+
+@pytest.mark.parametrize(("cs_row", "paired"), [(3, 1), (2, 0)])
+def test_a_us_onset_is_paired_when_the_cs_is_on_at_its_tick(cs_row, paired) -> None:
+    # The US goes on at row 3; the CS is on at that row alone, or only just before it.
+    cs = [0.0] * 8
+    cs[cs_row] = 1.0
+    columns = _table(**{**ATTACK, "us": [0.0] * 3 + [1.0] + [0.0] * 4})
+    columns["cs"] = cs
+    assert attack_metrics(columns, 0.3)[0]["paired_us_onsets"] == paired
+
+
+def test_an_attack_from_the_tables_first_tick_changed_rho1_from_zero() -> None:
+    # Nothing is recorded before the attack: rho1 counts from 0, where every run starts.
+    columns = _table(
+        phases=[APPROACH] * 4 + [PAUSE],
+        attacks=[1.0] * 5,
+        us=[0.0] * 5,
+        distance=[0.5] * 5,
+        speed=[0.05] * 5,
+    )
+    columns["rho1"] = [0.1, 0.2, 0.3, 0.4, 0.9]
+    [attack] = attack_metrics(columns, 0.3)
+    assert (attack["rho1_after"], attack["delta_rho1"]) == (0.4, 0.4)
+
+
+def test_each_figure_is_rounded_as_metrics_json_states() -> None:
+    """docs/experiment.md: times to the millisecond, rho1 to 1e-6, distances and speeds to
+    1e-4. Tick k at 0.5012345·k s (each difference of ticks then has decimals too); fast from
+    row 4 (the speed's 3-tick mean 0.35 against 0.3000449), IR7 in range at row 5."""
+    columns = _fast_from_row_4(
+        t=[0.5012345 * k for k in range(8)],
+        approach_speed=[0.3000449] * 8,
+        ir7_raw=[0.0] * 5 + [0.5, 0.0, 0.0],
+        rho1=[0.1234567, 0.2, 0.3, 0.4, 0.45, 0.4567891234, 0.5, 0.5],
+        predator_distance=[1.0, 0.9, 0.8, 0.7, 0.6, 0.123456, 0.1, 0.1],
+    )
+    [attack] = attack_metrics(columns, 0.3)
+    assert (attack["start_s"], attack["end_s"]) == (0.501, 2.506)  # 0.5012345, 2.5061725
+    assert attack["escape_lead_s"] == 0.501  # 2.5061725 - 2.004938
+    assert attack["rho1_after"] == 0.456789
+    assert attack["delta_rho1"] == 0.333332  # 0.4567891234 - 0.1234567
+    assert attack["min_distance_m"] == 0.1235
+    assert attack["approach_speed_m_s"] == 0.3

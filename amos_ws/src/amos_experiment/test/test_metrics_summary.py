@@ -164,3 +164,17 @@ def test_the_pairing_is_timed_from_the_cs_onset_and_offset_before_the_first_us(
 
 def test_without_a_us_onset_the_pairing_has_no_timing() -> None:
     assert metrics._pairing_timing(T, _cs(1, 2), np.array([], dtype=int)) == (None, None)
+
+
+def test_the_run_wide_figures_are_rounded_as_metrics_json_states() -> None:
+    """docs/experiment.md: sim_time_s, wall_time_s and the realtime factor to 0.01, rho1 to
+    1e-6, speeds to 1e-4. 14 ticks 0.5012345 s apart: 6.5160485 s; v below NORMAL_V all along,
+    so every tick from 1.5 s on is at normal speed, 0.123456 m/s."""
+    t = [0.5012345 * k for k in range(14)]
+    columns = _table(t, [0.0] * 14, [0.123456] * 14)
+    columns["rho1"] = [0.0] * 13 + [0.12345678]
+    result = _summary(columns, wall_time_s=0.56789)
+    assert (result["sim_time_s"], result["wall_time_s"]) == (6.52, 0.57)
+    assert result["realtime_factor"] == 11.47  # 6.5160485 / 0.56789 = 11.474
+    assert result["rho1_final"] == 0.123457
+    assert result["speed_normal_m_s"] == 0.1235
