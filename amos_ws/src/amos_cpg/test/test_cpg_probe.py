@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from amos_cpg import cpg
 from amos_cpg.cpg import (
     FIXED_POINT_TOLERANCE,
     So2Cpg,
@@ -54,6 +55,17 @@ def test_a_network_still_closing_in_on_its_fixed_point_is_called_settled() -> No
     assert 0.0 < spread.max() < FIXED_POINT_TOLERANCE
     assert abs(outputs[-1, 0] - outputs[-1, 1]) > 100 * FIXED_POINT_TOLERANCE
     assert phase_advance(0.25, "paper", ticks=100) == 0.0
+
+
+def test_a_spread_of_exactly_the_tolerance_is_no_fixed_point(monkeypatch) -> None:
+    """ "Peak-to-peak output below which the probe calls the network settled": at exactly
+    FIXED_POINT_TOLERANCE it is not. Outputs scripted as the corners of a square of that side,
+    visited counter-clockwise about its centre: a quarter turn a tick."""
+    side = FIXED_POINT_TOLERANCE
+    square = np.array([[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]] * 3)
+    assert np.ptp(square, axis=0).max() == FIXED_POINT_TOLERANCE
+    monkeypatch.setattr(cpg, "_settled_outputs", lambda v, profile, ticks: square)
+    assert phase_advance(0.5) == pytest.approx(math.pi / 2, rel=1e-9)
 
 
 def test_the_probe_takes_100_ticks_and_refuses_a_float_count() -> None:

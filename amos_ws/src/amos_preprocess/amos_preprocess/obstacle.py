@@ -190,7 +190,9 @@ def measure_obstacle_characteristics(
       from rest, and 0 again on the slow down-ramp after a hold at 1 (nan if never);
     - ``step_on_ticks``: from rest, x_L steps to 1: ticks until o_L > 0 (counting the step's);
     - ``release_ticks``: after a hold at 1, x_L drops to 0: ticks until o_L = 0;
-    - ``shortest_pulse_ticks``: the fewest ticks at x_L = 1 (from rest) that switch o_L on;
+    - ``shortest_pulse_ticks``: the fewest ticks at x_L = 1 (from rest) that switch o_L on,
+      during the pulse or in the 100 ticks at 0 after it (pulses of 1 to 19 ticks; inf if
+      none does);
     - ``held_off_by_other``: 1.0 if, with o_R on, x_L = 1 for 200 ticks leaves o_L at 0;
     - ``tie_winner_output``: both sides step to 1 together, left 1 tick earlier; o_R after 200
       ticks (0 means the earlier side won and held the other off).

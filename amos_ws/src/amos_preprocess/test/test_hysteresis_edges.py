@@ -101,3 +101,26 @@ def test_a_network_that_never_switches_on_measures_nan_and_inf() -> None:
     assert math.isnan(measured["hysteresis_width"])
     assert measured["step_on_delay_ticks"] == math.inf
     assert math.isnan(measured["prolongation_ticks"])
+
+
+def test_the_measurement_drives_the_network_with_full_input_one_not_more() -> None:
+    """The steps and holds of the measurement are at input 1 (the docstring's "0 -> 1", "at 1").
+    A memoryless network that input 1 leaves just short of switching on tells 1 from more: by
+    hand, at x = 1 sigma(a_H1) = sigma(2 - 2) = 0.5 and sigma(a_H2) = sigma(4 * 0.5 - 3) =
+    0.27 < theta_O = 0.5, so O never switches on; at x = 2 sigma(a_H2) = sigma(4 * 0.88 - 3) =
+    0.63 would."""
+    short = replace(
+        DEFAULT_WEIGHTS,
+        input_to_h1=2.0,
+        h1_self=0.0,
+        h1_bias=-2.0,
+        h1_to_h2=4.0,
+        h2_self=0.0,
+        h2_bias=-3.0,
+    )
+    network = HysteresisNetwork(short)
+    assert [network._step_normalised(2.0) for _ in range(3)][-1] == 1.0  # more would switch it
+    measured = measure_characteristics(short)
+    assert measured["step_on_delay_ticks"] == math.inf
+    assert math.isnan(measured["off_threshold"])  # never on after the hold: nothing to ramp off
+    assert math.isnan(measured["prolongation_ticks"])
