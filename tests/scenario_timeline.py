@@ -3,11 +3,20 @@ simulation (no ROS): what the scenario and protocol tests of amos_sim_bridge rea
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.simulation import AmosSimulation
+
+
+def shared_unless_mutating(fixture_name: str, config: object) -> str:
+    """A fixture scope: one recording for the module's tests, but one per test under mutmut
+    (which sets MUTANT_UNDER_TEST). mutmut credits the calls made while a fixture is set up to
+    the first test that asks for it and runs only that test against their mutants; per test,
+    every test that reads the recording is run against them (docs/testing.md)."""
+    return "function" if os.environ.get("MUTANT_UNDER_TEST") else "module"
 
 
 @dataclass

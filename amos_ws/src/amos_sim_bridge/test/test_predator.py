@@ -9,7 +9,7 @@ import pytest
 from amos_sim_bridge.predator import ScenarioConfig
 from amos_sim_bridge.sensors import REAR_IR_RANGE_M
 from amos_sim_bridge.simulation import AmosSimulation, SimConfig
-from scenario_timeline import Timeline, record
+from scenario_timeline import Timeline, record, shared_unless_mutating
 
 #: A short scenario: two attacks from 0.6 m on a robot that stands still.
 QUICK = ScenarioConfig(
@@ -28,7 +28,7 @@ def _run(scenario: ScenarioConfig, seconds: float = MAX_RUN_S, after_finish: int
     return record(scenario, seconds, after_finish=after_finish)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared_unless_mutating)
 def attacks() -> Timeline:
     return _run(QUICK)
 

@@ -16,7 +16,7 @@ from amos_sim_bridge.protocols import (
     trace_sound_ends,
 )
 from amos_sim_bridge.sensors import REAR_IR_RANGE_M
-from scenario_timeline import Timeline, record
+from scenario_timeline import Timeline, record, shared_unless_mutating
 
 # --- the attack-ending rules, on synthetic distances ---------------------------------------
 
@@ -138,7 +138,7 @@ def run(scenario: ScenarioConfig, seed: int = 1, seconds: float = 90.0) -> Timel
     return record(scenario, seconds, seed=seed)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=shared_unless_mutating)
 def timelines() -> dict[str, Timeline]:
     return {protocol: run(quick(protocol=protocol)) for protocol in SCENARIO_PROTOCOLS}
 
