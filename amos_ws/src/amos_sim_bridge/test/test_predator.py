@@ -119,8 +119,11 @@ def test_an_attack_starts_behind_the_tail_along_the_heading() -> None:
     scenario = ScenarioConfig(**{**QUICK.as_dict(), "first_attack_at_s": 0.2})
     sim = AmosSimulation(SimConfig(start_yaw_rad=yaw), scenario=scenario)
     try:
-        while sim.scenario_status().phase == "waiting":
+        for _ in range(round(2.0 * sim.config.rate_hz)):  # due at 0.2 s: 2 s is plenty
+            if sim.scenario_status().phase != "waiting":
+                break
             sim.step()
+        assert sim.scenario_status().phase != "waiting", "no attack began"
         offset = sim.predator.position()[:2] - sim.tail_tip_position()[:2]
         heading = np.array([math.cos(yaw), math.sin(yaw)])
         assert offset @ heading == pytest.approx(
