@@ -125,6 +125,12 @@ for entry in "${selected[@]}"; do
   elif [ "$pkg" = amos_experiment ] && [ "$mod" = metrics ]; then
     ignore=', "--ignore=test/test_node_launch.py"'
   fi
+  # mutmut stops a mutant's tests at 30 x (their estimated time + timeout_constant) of CPU; the
+  # estimate leaves out fixture set-up, so predator's tests, whose simulated recordings are set
+  # up per test under mutmut, overran its default (1 s) without looping (183 of 673 "timeouts"
+  # on 2026-12-21, docs/testing.md). Changing it reruns only the timeouts.
+  timeout_constant=1.0
+  [ "$mod" = predator ] && timeout_constant=10.0
   cat > "$work/pyproject.toml" <<EOF
 # Written by scripts/mutate.sh; the pytest settings follow the repository's pyproject.toml.
 [tool.mutmut]
@@ -134,6 +140,7 @@ pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-m", "not graph and not 
 pytest_add_cli_args_test_selection = ["test/"]
 use_git_change_detection = false
 also_copy = ["helpers", "conftest.py"]
+timeout_constant = $timeout_constant
 
 [tool.pytest.ini_options]
 addopts = "--import-mode=importlib --strict-markers"
