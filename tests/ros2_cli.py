@@ -168,8 +168,9 @@ def background(command: Sequence[str], env: dict[str, str], log: Path) -> Iterat
             started.kill()
 
 
-def processes_with(marker: str) -> list[int]:
-    """Pids of the processes whose command line contains ``marker`` (e.g. a test's namespace)."""
+def processes_with(*markers: str) -> list[int]:
+    """Pids of the processes whose command line contains every one of ``markers`` (e.g. a
+    test's namespace), from one reading of /proc."""
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
@@ -178,7 +179,7 @@ def processes_with(marker: str) -> list[int]:
             command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
         except OSError:
             continue
-        if marker in command:
+        if all(marker in command for marker in markers):
             found.append(int(entry.name))
     return found
 

@@ -113,9 +113,8 @@ def test_respawn_starts_a_dead_node_again_and_ico_node_restores_its_weight(env, 
     with background(command, env, tmp_path / "launch.log") as launch:
 
         def ico_pids() -> set[int]:
-            # Each call reads /proc once: a process may end between two reads.
-            in_graph = processes_with(f"__ns:=/{namespace}")
-            return set(in_graph) & set(processes_with("lib/amos_learning/ico_node"))
+            # One reading of /proc per call: a process may end between two readings.
+            return set(processes_with(f"__ns:=/{namespace}", "lib/amos_learning/ico_node"))
 
         wait_until(lambda: len(ico_pids()) == 1, "ico_node")
         (first,) = ico_pids()
