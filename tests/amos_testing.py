@@ -383,6 +383,11 @@ def start_bridge(graph: Graph, **parameters: Any) -> Any:
     return graph.add(SimBridgeNode, **{**defaults, **parameters})
 
 
+def stamp_s(message: Any) -> float:
+    """The stamp of ``message``'s header, in seconds."""
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
 def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
     """SIGSTOP ``process`` and wait until the kernel has stopped it and every process under it
     ('T' in /proc/PID/stat): a bounded wait of microseconds, not a guess at a duration."""

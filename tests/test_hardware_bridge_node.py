@@ -19,7 +19,7 @@ from amos_hardware.bus_emulator import EmulatorLink, FirstOrderPhysics
 from amos_hardware.control_table import BUS_WATCHDOG, BUS_WATCHDOG_TRIPPED, TORQUE_ENABLE
 from amos_hardware.emulator import BusEmulator
 from amos_hardware.hardware_bridge_node import HardwareBridgeNode
-from amos_testing import query
+from amos_testing import query, stamp_s
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray
@@ -171,7 +171,7 @@ def test_torque_on_starts_at_the_present_posture_and_ramps_to_standing_without_a
     # 0.3 rad over 0.5 s with a smooth ramp (slope at most 1.5 of 3s^2 - 2s^3): a step is at
     # most 1.5 * 196 counts * (time since the last write / 0.5 s), 42 counts for a tick on time
     # (1/14 s); the ticks' own stamps say how long the longest gap of this run was.
-    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in rig.joints]
+    stamps = [stamp_s(m) for m in rig.joints]
     longest_gap = max(np.diff(stamps[ticks_before:]))
     assert steps.max() <= 1.5 * COUNTS_0_3_RAD * longest_gap / 0.5 + 1, (goals, longest_gap)
     assert steps.max() < COUNTS_0_3_RAD / 2, goals  # whatever the timing: never a jump
@@ -302,11 +302,7 @@ def test_a_voltage_drop_is_an_input_voltage_error_named_on_diagnostics(rig) -> N
 def test_diagnostics_carry_each_servo_the_bus_time_overruns_torque_and_watchdog(rig) -> None:
     rig.arm()
     armed_at = time.time()  # reports come once a second: wait for one made after the arming
-
-    def stamped(message: DiagnosticArray) -> float:
-        return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-
-    rig.wait_for(lambda: rig.diagnostics and stamped(rig.diagnostics[-1]) > armed_at, "a report")
+    rig.wait_for(lambda: rig.diagnostics and stamp_s(rig.diagnostics[-1]) > armed_at, "a report")
     values = {kv.key: kv.value for kv in rig.diagnostics[-1].status[0].values}
     for joint in JOINT_NAMES:
         assert values[f"{joint}.temperature_c"] == "30"  # the emulator's servos stay at 30 °C

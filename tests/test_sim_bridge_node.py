@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from amos_common.names import ATTACK_ENDINGS, SCENARIO_FIELDS, SCENARIO_PROTOCOLS, Topics
 from amos_common.robot import JOINT_NAMES, SENSOR_LABELS, TRIPOD_A
-from amos_testing import Commander, start_bridge
+from amos_testing import Commander, stamp_s, start_bridge
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray
@@ -184,7 +184,7 @@ def test_every_node_reports_on_diagnostics_once_a_simulated_second(graph) -> Non
         return len(mine) >= 3
 
     graph.spin_until(three_reports, timeout_s=120)
-    stamps = [r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 for r in mine]
+    stamps = [stamp_s(r) for r in mine]
     assert np.diff(stamps) == pytest.approx([1.0] * (len(stamps) - 1), abs=1e-6)  # 14 ticks
     status = mine[-1].status[0]
     values = {kv.key: kv.value for kv in status.values}

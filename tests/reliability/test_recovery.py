@@ -12,7 +12,7 @@ from amos_common.names import Topics
 from amos_experiment.experiment import EXECUTABLES, ExperimentConfig, Supervisor, run
 from amos_experiment.node_launch import PACKAGES
 from amos_learning.ico_node import IcoNode
-from amos_testing import ROOT, ico_outputs, send_tick
+from amos_testing import ROOT, ico_outputs, send_tick, stamp_s
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
@@ -63,13 +63,9 @@ def _walked(odom: list, since: int) -> float:
     return odom[-1].pose.pose.position.x - odom[since].pose.pose.position.x
 
 
-def _sim_time(message: Odometry) -> float:
-    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-
-
 def _first_after_restart(odom: list, since: int) -> int | None:
     for index in range(max(since, 1), len(odom)):
-        if _sim_time(odom[index]) < _sim_time(odom[index - 1]):
+        if stamp_s(odom[index]) < stamp_s(odom[index - 1]):
             return index
     return None
 
