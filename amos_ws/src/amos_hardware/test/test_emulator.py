@@ -34,12 +34,17 @@ IDS = list(range(1, 21))
 BOARD = 100
 
 
+#: The SDK's packet timeout is 2 x LATENCY_TIMER + 2 ms + the bytes' wire time.
+GENEROUS_LATENCY_TIMER_MS = 100
+SHORT_LATENCY_TIMER_MS = 1
+
+
 @contextlib.contextmanager
 def short_timeouts() -> Iterator[None]:
-    """A missing reply costs ~4 ms instead of ~34 ms. Only around calls expected to fail: on a
+    """A missing reply costs ~4 ms instead of ~200 ms. Only around calls expected to fail: on a
     loaded machine about 1 % of good replies come later than 4 ms (measured p99 ~4 ms)."""
     saved = port_handler.LATENCY_TIMER
-    port_handler.LATENCY_TIMER = 1
+    port_handler.LATENCY_TIMER = SHORT_LATENCY_TIMER_MS
     try:
         yield
     finally:
@@ -47,11 +52,13 @@ def short_timeouts() -> Iterator[None]:
 
 
 @pytest.fixture(autouse=True)
-def sdk_default_latency_timer():
-    """Every test starts at the SDK's own 16 ms, whatever an earlier test in this process (the
-    hardware bridge sets 1 ms) left in the module constant."""
+def generous_sdk_timeouts():
+    """Every test starts with a ~200 ms timeout, whatever an earlier test in this process (the
+    hardware bridge sets 2 ms) left in the module constant. Not the SDK's own 16 ms (a 34 ms
+    timeout): the emulator serves from a thread of this process while the SDK polls the port
+    holding the GIL, and on a loaded CI machine a good reply once came later than 34 ms."""
     saved = port_handler.LATENCY_TIMER
-    port_handler.LATENCY_TIMER = 16
+    port_handler.LATENCY_TIMER = GENEROUS_LATENCY_TIMER_MS
     yield
     port_handler.LATENCY_TIMER = saved
 
@@ -279,8 +286,10 @@ def test_silent_servo_fails_the_sync_reads_and_the_others_answer_alone(
 ) -> None:
     bus.silence(7)
     reader = sync_reader(port, ct.PRESENT_POSITION.address, 4, IDS)
+    # Cut short after servo 6; the generous timeout lets servos 1-6's replies arrive first
+    # however loaded the machine (a short one can see nothing yet: a timeout, not corrupt).
+    assert reader.fastSyncRead() == COMM_RX_CORRUPT
     with short_timeouts():
-        assert reader.fastSyncRead() == COMM_RX_CORRUPT  # cut short after servo 6
         assert reader.txRxPacket() == COMM_RX_TIMEOUT
         assert PH.read4ByteTxRx(port, 7, ct.PRESENT_POSITION.address)[1] == COMM_RX_TIMEOUT
     for servo_id in IDS:
