@@ -139,16 +139,19 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
 
         # What a viewer needs, live: the description (latched), the fixed frames (latched) and
         # every link on /tf, each frame with the namespace as its prefix.
+        # Asked for as transient-local, as docs/visualisation.md says: a CLI that has not yet
+        # discovered the publisher would subscribe volatile and never get the one message.
         prefix = f"{namespace[1:]}/"
+        latched = ("topic", "echo", "--once", "--qos-durability", "transient_local")
+        latched += ("--qos-reliability", "reliable")
         description = ros2(
             env,
-            "topic", "echo", "--once", "--full-length", f"{namespace}/robot_description",
-            "std_msgs/msg/String",
+            *latched, "--full-length", f"{namespace}/robot_description", "std_msgs/msg/String",
             retries=5,
         )  # fmt: skip
         # The URDF's root joint: in the text whichever way the CLI quotes it.
         assert "base_link_to_body_front" in description.stdout, description.stderr
-        static = ros2(env, "topic", "echo", "--once", "/tf_static", TF_MESSAGE, retries=5)
+        static = ros2(env, *latched, "/tf_static", TF_MESSAGE, retries=5)
         assert f"child_frame_id: {prefix}body_front" in static.stdout, static.stdout
         assert f"frame_id: {prefix}base_link" in static.stdout, static.stdout
 
