@@ -84,6 +84,7 @@ def test_tones_must_be_positive_frequencies(tones: tuple) -> None:
         replace(BASE, tones_hz=tones),
         f"scenario: tones_hz must be positive frequencies, got {tones}",
     )
+    replace(BASE, tones_hz=(300.0, 0.5)).validate()  # below 1 Hz is still positive
 
 
 def test_the_stand_off_must_lie_inside_the_closest_start() -> None:
