@@ -598,3 +598,23 @@ def test_cs_only_keeps_its_speaker_outside_ir7_range_and_us_only_is_silent(alone
     [(paused, resumed)] = _phase_spans(world, "pause")[:1]
     assert resumed == paused + 0.75
     assert not any(t.sound for t in world.ticks)
+
+
+def test_silence_before_any_sound_counts_from_the_start_of_the_run(alone) -> None:
+    # us_only never sounds, so the quiet a pause waits for began at time 0: an attack and a
+    # retreat over within half a second (a close start, caught after one still tick), then a
+    # pause of exactly pause_s (measured: 0.4375 to 0.6875 s), before 1 s + pause_s.
+    config = replace(
+        QUICK,
+        protocol="us_only",
+        first_attack_at_s=0.0,
+        start_distance_m=0.17,
+        give_up_after_s=BINARY_TICK_S,
+        retreat_distance_m=0.15,
+        pause_s=0.25,
+    )
+    world = alone(config, tick_s=BINARY_TICK_S)
+    world.run_until(lambda t: t.attack == 2)
+    [(paused, resumed)] = _phase_spans(world, "pause")
+    assert resumed < 1.0 + config.pause_s  # the premise: early in the run
+    assert resumed == paused + config.pause_s
