@@ -48,14 +48,27 @@ HEADING = np.array([0.0, 1.0, 0.0])
 @dataclass
 class Tick:
     time: float
-    phase: str
-    attack: int
-    sound: bool
+    #: From the tail tip to the speaker's surface (Predator.distance).
     distance: float
-    ended_by: str
     status: ScenarioStatus
     #: The speaker's centre (world).
     position: np.ndarray
+
+    @property
+    def phase(self) -> str:
+        return self.status.phase
+
+    @property
+    def attack(self) -> int:
+        return self.status.attack
+
+    @property
+    def sound(self) -> bool:
+        return self.status.sound_on
+
+    @property
+    def ended_by(self) -> str:
+        return self.status.ended_by
 
 
 class Alone:
@@ -86,29 +99,21 @@ class Alone:
             before_update()
         time = (len(self.ticks) + 1) * self.tick_s
         self.predator.update(time, self.tip, self.heading)
-        status = self.predator.status(time)
         tick = Tick(
             time,
-            status.phase,
-            status.attack,
-            status.sound_on,
             self.predator.distance(self.tip),
-            status.ended_by,
-            status,
+            self.predator.status(time),
             self.predator.position(),
         )
         self.ticks.append(tick)
         return tick
 
     def run_until(self, done, seconds: float = 60.0) -> Tick:
-        for _ in range(round(seconds / TICK_S)):
+        for _ in range(round(seconds / self.tick_s)):
             tick = self.step()
             if done(tick):
                 return tick
         raise AssertionError(f"not within {seconds} s; the last tick: {self.ticks[-1]}")
-
-    def first(self, condition) -> Tick:
-        return next(t for t in self.ticks if condition(t))
 
     def close(self) -> None:
         self.client.disconnect()
