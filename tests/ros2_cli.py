@@ -25,6 +25,10 @@ from pathlib import Path
 from amos_testing import skip_or_fail
 
 TOOLS_ENV = "AMOS_ROS2_TOOLS"
+#: `ros2 topic echo`'s QoS for a latched topic. Left to choose, echo copies the publishers it has
+#: discovered when it starts; with none yet it subscribes best-effort and volatile and never gets
+#: a message sent once (docs/visualisation.md).
+LATCHED_ECHO_QOS = ("--qos-durability", "transient_local", "--qos-reliability", "reliable")
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "amos-ros" / "ros2-tools"
 
 

@@ -20,7 +20,7 @@ from amos_learning.ico_node import IcoNode
 from amos_preprocess.preprocess_node import PreprocessNode
 from amos_recorder.recorder_node import RECORDED_TOPICS
 from amos_testing import Graph, start_bridge
-from ros2_cli import ros2_env
+from ros2_cli import LATCHED_ECHO_QOS, ros2_env
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -66,10 +66,10 @@ def test_echo_prints_what_ros2_topic_echo_prints_for_every_topic() -> None:
         for topic, name in names.items():
             message_type = type(messages[topic])
             type_name = f"{message_type.__module__.split('.')[0]}/msg/{message_type.__name__}"
-            # The type and the durability given: a fresh CLI process may not have discovered
-            # the publisher yet, and only a transient-local subscription gets its message.
-            cli = ["ros2", "topic", "echo", "--once", "--no-daemon", "--qos-durability"]
-            cli += ["transient_local", "--qos-reliability", "reliable", name, type_name]
+            # The type and the QoS given: a fresh CLI process may not have discovered the
+            # publisher yet, and only a transient-local subscription gets its message.
+            cli = ["ros2", "topic", "echo", "--once", "--no-daemon", *LATCHED_ECHO_QOS]
+            cli += [name, type_name]
             ours = [sys.executable, "-m", "amos_tools.echo", name, "--once", "--timeout", "60"]
             running = {
                 kind: subprocess.Popen(command, env=env, stdout=subprocess.PIPE, text=True)

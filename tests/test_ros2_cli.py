@@ -18,6 +18,7 @@ import pytest
 from amos_learning.weight_store import LoadResult, WeightStore
 from amos_testing import ROOT, unique_namespace
 from ros2_cli import (
+    LATCHED_ECHO_QOS,
     Background,
     background,
     latched_rho1,
@@ -139,11 +140,8 @@ def test_launch_starts_the_graph_the_cli_reaches_it_and_ctrl_c_stops_it(env, tmp
 
         # What a viewer needs, live: the description (latched), the fixed frames (latched) and
         # every link on /tf, each frame with the namespace as its prefix.
-        # Asked for as transient-local, as docs/visualisation.md says: a CLI that has not yet
-        # discovered the publisher would subscribe volatile and never get the one message.
         prefix = f"{namespace[1:]}/"
-        latched = ("topic", "echo", "--once", "--qos-durability", "transient_local")
-        latched += ("--qos-reliability", "reliable")
+        latched = ("topic", "echo", "--once", *LATCHED_ECHO_QOS)
         description = ros2(
             env,
             *latched, "--full-length", f"{namespace}/robot_description", "std_msgs/msg/String",
