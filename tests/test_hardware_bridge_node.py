@@ -15,12 +15,14 @@ import numpy as np
 import pytest
 from amos_common.names import Topics
 from amos_common.robot import JOINT_NAMES, SENSOR_INDEX
+from amos_hardware import servo_bus
 from amos_hardware.bus_emulator import EmulatorLink, FirstOrderPhysics
 from amos_hardware.control_table import BUS_WATCHDOG, BUS_WATCHDOG_TRIPPED, TORQUE_ENABLE
 from amos_hardware.emulator import BusEmulator
 from amos_hardware.hardware_bridge_node import HardwareBridgeNode
 from amos_testing import query, stamp_s
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from dynamixel_sdk import port_handler
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Float32MultiArray
 from std_srvs.srv import Trigger
@@ -278,6 +280,27 @@ def test_the_bus_watchdog_stops_the_servos_when_the_bridge_falls_silent(rig) -> 
     rig.wait_for_status("Bus Watchdog tripped")
     rig.arm()  # torque_on clears it
     assert all(rig.bus.servo(i).get(BUS_WATCHDOG) == 15 for i in IDS)
+
+
+def test_arming_over_a_slow_link_trips_no_watchdog(graph, tmp_path, monkeypatch) -> None:
+    # Every answer 20 ms late: an FTDI adapter at its factory latency timer (16 ms), or a host
+    # too loaded to answer sooner. Armed servo by servo, the 0.3 s watchdogs took 20 round trips
+    # (0.4 s here, whatever the machine) and the first servos' ran out before the next tick fed
+    # them; CI met it on a loaded machine in the emulated experiment (servos 1 to 5 tripped).
+    monkeypatch.setattr(servo_bus, "SDK_LATENCY_TIMER_MS", 50)  # the SDK waits 102 ms an answer
+    monkeypatch.setattr(port_handler, "LATENCY_TIMER", port_handler.LATENCY_TIMER)  # restored
+    rig = Rig(graph, tmp_path)
+    try:
+        rig.bus.delay_replies(0.02)
+        answer = rig.call("torque_on")
+        assert answer.success, answer.message
+        rig.wait_for(lambda: rig.node.supervisor.mode.value != "arming", "the end of the ramp")
+        rig.spin_for(0.5)  # armed ticks, each feeding every watchdog
+        rig.bus.tick()
+        assert [rig.bus.servo(i).get(BUS_WATCHDOG) for i in IDS] == [15] * len(IDS)
+        assert rig.node.supervisor.mode.value == "armed"
+    finally:
+        rig.close()
 
 
 def test_a_frozen_sensor_board_is_not_published_as_new_and_is_reported_stale(rig) -> None:

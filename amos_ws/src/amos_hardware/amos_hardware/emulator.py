@@ -39,7 +39,8 @@ Modelling choices (docs/hardware.md, "bus emulator"):
 * Timing: every byte takes ``BITS_PER_BYTE`` bits at the bus baud rate; a device answers after
   the instruction has arrived, plus its Return Delay Time (register 9, x 2 us), plus its own
   bytes; in a sync/bulk read device k answers after devices 0..k-1. A device whose Baud Rate
-  item differs from the bus's hears nothing.
+  item differs from the bus's hears nothing. ``delay_replies`` holds every answer longer (a USB
+  adapter's latency timer, a loaded host): time off the wire, so not in the statistics.
 """
 
 from __future__ import annotations
@@ -545,6 +546,7 @@ class BusEmulator:
             self._add(self.sensor_board)
         self._corrupt_count = 0
         self._corrupt_id: int | None = None
+        self._reply_delay_s = 0.0
         #: Set by every sync write of Goal Position: the simulated physics steps on it.
         self.goals_written = threading.Event()
 
@@ -597,6 +599,15 @@ class BusEmulator:
             self._corrupt_count = max(0, int(count))
             self._corrupt_id = device_id
 
+    def delay_replies(self, seconds: float) -> None:
+        """Hold every answer for ``seconds`` more before its first byte reaches the host, as a
+        USB adapter's latency timer (an FTDI's is 16 ms from the factory) or a loaded host does;
+        0 ends it."""
+        if not seconds >= 0.0:
+            raise ValueError(f"a reply delay must be >= 0 s, got {seconds}")
+        with self.lock:
+            self._reply_delay_s = float(seconds)
+
     def set_hardware_error(self, device_id: int, bits: int) -> None:
         """Register 70 of a servo := ``bits`` (those in its Shutdown turn torque off)."""
         with self.lock:
@@ -641,6 +652,9 @@ class BusEmulator:
             # The first reply's delay already holds the instruction's own wire time.
             stats.last_transaction_s = sum(r.delay_s for r in replies) if replies else instruction_s
             stats.busy_s += stats.last_transaction_s
+            if replies and self._reply_delay_s:  # time off the wire: not in the bus's statistics
+                first = replies[0]
+                replies[0] = Reply(first.data, first.delay_s + self._reply_delay_s, first.device_id)
             return replies
 
     def _maybe_corrupt(self, reply: Reply) -> Reply:

@@ -434,15 +434,33 @@ class ServoBus:
         self._sync_write(BUS_WATCHDOG, dict.fromkeys(ids, 0))
 
     def arm_watchdog(self, ids: Sequence[int], period_s: float) -> list[int]:
-        """Arm the Bus Watchdog with ``period_s`` on ``ids``; returns the IDs that refused."""
+        """Arm the Bus Watchdog with ``period_s`` on ``ids``; returns the IDs that did not take it.
+
+        All at once: one sync write, checked with one group read. A servo's countdown starts when
+        it is armed and is fed only by instructions that include it, so armed one by one the
+        first servos ran out while the last were still being written (20 round trips: 0.4 s
+        with a 16 ms USB latency timer, and more than 0.3 s on a loaded host)."""
         units = max(1, min(127, round(period_s / BUS_WATCHDOG_UNIT_S)))
-        failed = []
-        for dxl_id in ids:
-            try:
-                self._write(dxl_id, BUS_WATCHDOG, units)
-            except ServoRefusedError:
-                failed.append(dxl_id)
+        failed = list(ids)
+        for _round in range(INSTRUCTION_ATTEMPTS):  # a reply missed once is not a failure
+            self._sync_write(BUS_WATCHDOG, dict.fromkeys(failed, units))
+            values = self._group_read_item(BUS_WATCHDOG, failed)
+            failed = [i for i in failed if values.get(i) != units]
+            if not failed:
+                break
         return failed
+
+    def _group_read_item(self, item: Item, ids: Sequence[int]) -> dict[int, int]:
+        """``item`` of each of ``ids`` by one sync read (every servo hears it at once); the
+        values of those that answered, none if one did not (the SDK then fails the read)."""
+        group = dynamixel_sdk.GroupSyncRead(self._port, self._packets, item.address, item.size)
+        for dxl_id in ids:
+            group.addParam(dxl_id)
+        result = self._call(lambda _port: group.txRxPacket())
+        self._port_busy()
+        if result != COMM_SUCCESS:
+            return {}
+        return {i: int(group.getData(i, item.address, item.size)) for i in ids}
 
     def read_watchdog(self, dxl_id: int) -> int:
         return self._read(dxl_id, BUS_WATCHDOG)

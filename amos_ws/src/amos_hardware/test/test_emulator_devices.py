@@ -212,6 +212,23 @@ def test_sync_read_wire_timing_counts_bytes_and_return_delays_in_turn() -> None:
     assert bus.stats.last_transaction_s == pytest.approx(sum(r.delay_s for r in replies))
 
 
+def test_delayed_replies_wait_longer_before_their_first_byte_but_not_on_the_wire() -> None:
+    bus, _ = make_bus(return_delay_us=0)
+    raw = p.build_instruction(p.BROADCAST_ID, p.INST_SYNC_READ, bytes([224, 0, 14, 0, 1, 2]))
+    on_time = bus.handle(p.PacketParser().feed(raw)[0])
+    bus.delay_replies(0.016)
+    late = bus.handle(p.PacketParser().feed(raw)[0])
+    # The delay comes once, before the first answer; the second follows the first as before.
+    assert [r.delay_s for r in late] == pytest.approx(
+        [on_time[0].delay_s + 0.016, on_time[1].delay_s]
+    )
+    assert bus.stats.last_transaction_s == pytest.approx(sum(r.delay_s for r in on_time))
+    bus.delay_replies(0.0)
+    assert bus.handle(p.PacketParser().feed(raw)[0])[0].delay_s == pytest.approx(on_time[0].delay_s)
+    with pytest.raises(ValueError, match="must be >= 0"):
+        bus.delay_replies(-0.001)
+
+
 def test_fast_sync_read_is_cut_short_at_a_silent_servo() -> None:
     bus, _ = make_bus(return_delay_us=0)
     bus.silence(3)
