@@ -303,6 +303,33 @@ def test_arming_over_a_slow_link_trips_no_watchdog(graph, tmp_path, monkeypatch)
         rig.close()
 
 
+def test_a_slow_usb_adapter_is_a_diagnostics_warning_that_says_how_to_fix_it(
+    graph, tmp_path, monkeypatch
+) -> None:
+    timer = tmp_path / "latency_timer"
+    timer.write_text("16\n")  # an FTDI adapter as it comes from the factory
+    asked: list[str] = []
+    monkeypatch.setattr(servo_bus, "latency_timer_file", lambda port: asked.append(port) or timer)
+    rig = Rig(graph, tmp_path)
+    try:
+        said: list[str] = []
+
+        def warned() -> bool:
+            said.extend(
+                s.message
+                for m in rig.diagnostics[-2:]
+                for s in m.status
+                if s.level >= DiagnosticStatus.WARN and "latency timer" in s.message
+            )
+            return bool(said)
+
+        rig.wait_for(warned, "a /diagnostics warning about the latency timer", timeout_s=5.0)
+        assert asked == [str(rig.link.link)]
+        assert f"echo 1 | sudo tee {timer}" in said[0]
+    finally:
+        rig.close()
+
+
 def test_a_frozen_sensor_board_is_not_published_as_new_and_is_reported_stale(rig) -> None:
     rig.wait_for(lambda: len(rig.ir7) >= 3, "sensor readings")
     rig.bus.freeze_sensors()

@@ -36,7 +36,13 @@ from amos_hardware.calibration import JOINT_COUNT, MAX_SERVO_ID, Calibration
 from amos_hardware.control_table import BAUD_RATE_CODES, DEFAULT_BAUD_RATE
 from amos_hardware.health import BusHealth
 from amos_hardware.safety import Mode, TorqueSupervisor
-from amos_hardware.servo_bus import PortLostError, ServoBus, ServoRead, ServoRefusedError
+from amos_hardware.servo_bus import (
+    PortLostError,
+    ServoBus,
+    ServoRead,
+    ServoRefusedError,
+    slow_adapter_advice,
+)
 
 #: The standing posture: every joint at zero (docs/interfaces.md, Joints).
 STANDING = np.zeros(JOINT_COUNT)
@@ -190,6 +196,7 @@ class HardwareBridgeNode(Node):
         self._reopen_at = 0.0
         self._reopen_wait = REOPEN_FIRST_S
         self._port_problem = "not opened yet"
+        self._adapter_advice: str | None = None
         self._arm_pending = self.params["torque_on_start"]
         self._last_tick_start: float | None = None
         self._read_times: list[float] = []
@@ -234,6 +241,9 @@ class HardwareBridgeNode(Node):
         for line in problems:
             self.get_logger().error(f"set-up: {line}")
         self.get_logger().info(f"{self.params['port']} open; torque off on every servo")
+        self._adapter_advice = slow_adapter_advice(self.params["port"])
+        if self._adapter_advice:
+            self.get_logger().warning(self._adapter_advice)
         return True
 
     def _port_lost(self, now: float, why: str) -> None:
@@ -472,6 +482,8 @@ class HardwareBridgeNode(Node):
             report.worse(ERROR, f"sensor board {self.params['sensor_board_id']} does not answer")
         elif self.bus.is_open and now - self._sensor_changed_at > SENSORS_STALE_S:
             report.worse(ERROR, "sensor board stale: its sample counter stopped")
+        if self.bus.is_open and self._adapter_advice:
+            report.worse(WARN, self._adapter_advice)
         if report.values["corrupt_replies"]:
             report.worse(WARN, f"{report.values['corrupt_replies']} corrupt replies")
         if self.supervisor.mode is Mode.HOLDING:

@@ -19,10 +19,12 @@ What it handles of the SDK (docs/hardware.md, "The bus"):
 
 from __future__ import annotations
 
+import os
 import termios
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import dynamixel_sdk
 from dynamixel_sdk import port_handler as sdk_port
@@ -67,6 +69,11 @@ INSTRUCTION_ATTEMPTS = 3
 #: How long a rebooted servo may take to answer again (s).
 REBOOT_ANSWER_S = 2.0
 
+#: Where Linux shows each USB-serial adapter (ttyUSB*), its ``latency_timer`` (ms) among them.
+USB_SERIAL_SYSFS = Path("/sys/bus/usb-serial/devices")
+#: Longest USB latency timer (ms) under which replies arrive within the SDK's timeout.
+ADAPTER_LATENCY_TIMER_MAX_MS = 1
+
 #: What a vanished port raises through pyserial: SerialException (an OSError), or termios.error
 #: from the flush the SDK does before each packet.
 PORT_ERRORS = (OSError, termios.error)
@@ -110,6 +117,32 @@ class ServoRead:
     corrupt: int = 0
     #: Seconds the read took on the wall clock.
     duration_s: float = 0.0
+
+
+def latency_timer_file(port: str) -> Path:
+    """Where Linux shows the latency timer of the USB-serial adapter behind ``port``
+    (``/dev/ttyUSB0``, or a link to it such as ``/dev/serial/by-id/...``)."""
+    return USB_SERIAL_SYSFS / os.path.basename(os.path.realpath(port)) / "latency_timer"
+
+
+def slow_adapter_advice(port: str) -> str | None:
+    """What to do when the adapter behind ``port`` holds received bytes longer than
+    ADAPTER_LATENCY_TIMER_MAX_MS before the host sees them; None when it does not, or when the
+    kernel shows no latency timer for it (a pty, a CDC-ACM board, not Linux)."""
+    path = latency_timer_file(port)
+    try:
+        latency_ms = int(path.read_text().strip())
+    except (OSError, ValueError):
+        return None
+    if latency_ms <= ADAPTER_LATENCY_TIMER_MAX_MS:
+        return None
+    timeout_ms = 2 * SDK_LATENCY_TIMER_MS + 2
+    return (
+        f"the USB adapter holds every reply for {latency_ms} ms (its latency timer): the bus is "
+        f"slow, and past the {timeout_ms} ms the bridge waits for a reply the servos seem "
+        f"silent; set it to {ADAPTER_LATENCY_TIMER_MAX_MS} ms: "
+        f"echo {ADAPTER_LATENCY_TIMER_MAX_MS} | sudo tee {path}"
+    )
 
 
 class _BlockingPort(dynamixel_sdk.PortHandler):
