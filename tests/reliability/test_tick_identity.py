@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import signal
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -36,6 +37,10 @@ SCENARIO = {
 }
 #: Long enough that the bridge waits for a stalled controller instead of stepping on.
 PATIENT_S = 60.0
+#: Wall time the harness gives tick 0 for its answer before it starts the run again (an
+#: answer takes milliseconds; only a lost tick waits this long).
+START_ANSWER_S = 20.0
+START_ATTEMPTS = 3
 STALL_S = 3.0
 TICK_S = 1.0 / TICK_RATE_HZ
 
@@ -55,6 +60,10 @@ class HookedBridge(SimBridgeNode):
         super()._publish_tick()
 
 
+class StartLostError(Exception):
+    """Tick 0 went unanswered: the start race of docs/reliability.md, Known limits."""
+
+
 def lockstep_run(
     log_dir: Path,
     before_tick: Callable[[int, dict], None] | None = None,
@@ -62,7 +71,26 @@ def lockstep_run(
 ) -> tuple[list[dict[str, float]], dict]:
     """One lockstep run of SCENARIO; returns the recorder's rows and what the hooks kept in
     ``state`` (the controller's processes under ``processes``, a matched publisher of joint
-    commands under ``commands``)."""
+    commands under ``commands``).
+
+    A run whose tick 0 is never answered is started again from scratch (at most
+    START_ATTEMPTS times): under load this harness, which makes the bridge in the test's
+    process, loses tick 0 now and then (docs/reliability.md, Known limits), and what the tests
+    here check begins only after the start. No tick of a run that was kept was ever lost."""
+    for attempt in range(1, START_ATTEMPTS + 1):
+        try:
+            return _lockstep_run_once(log_dir / f"attempt{attempt}", before_tick, between_spins)
+        except StartLostError as error:
+            warnings.warn(f"attempt {attempt}: {error}; starting again", stacklevel=2)
+    raise AssertionError(f"tick 0 went unanswered in all {START_ATTEMPTS} starts")
+
+
+def _lockstep_run_once(
+    log_dir: Path,
+    before_tick: Callable[[int, dict], None] | None,
+    between_spins: Callable[[dict], None] | None,
+) -> tuple[list[dict[str, float]], dict]:
+    log_dir.mkdir(parents=True)
     graph = Graph()
     processes: dict[str, NodeProcess] = {}
     state: dict = {"processes": processes}
@@ -93,6 +121,10 @@ def lockstep_run(
         graph.spin_until(lambda: recorder.hears(CONTROLLER_TOPICS), 60)
         answer_from_every_controller_node(graph, probe)
         bridge.held = False
+        try:
+            graph.spin_until(lambda: bridge.sim.tick > 0, START_ANSWER_S)
+        except AssertionError:
+            raise StartLostError(f"no answer to tick 0 within {START_ANSWER_S} s") from None
 
         def finished() -> bool:
             if between_spins is not None:
