@@ -71,6 +71,21 @@ RECORDED_TOPICS: dict[str, tuple[type, Any]] = {
     Topics.TF_STATIC: (TFMessage, LATCHED_QOS),
     Topics.TF: (TFMessage, TF_QOS),
 }
+
+
+def reader_qos(offered: QoSProfile) -> QoSProfile:
+    """The recorder's subscription to a topic offered with ``offered`` (which the bag records):
+    the same policies, with a queue at least as deep as a tick topic's. rho1 is latched at depth
+    1 and published every tick: a recorder a few ticks behind the graph (in lockstep nothing
+    waits for it) found only the newest in its queue and filed it ticks early."""
+    return QoSProfile(
+        history=offered.history,
+        depth=max(offered.depth, TICK_QOS.depth),
+        reliability=offered.reliability,
+        durability=offered.durability,
+    )
+
+
 _FLOAT_COLUMNS = {
     Topics.AW: "aw_raw",
     Topics.IR7: "ir7_raw",
@@ -184,7 +199,7 @@ class RecorderNode(Node):
                 message_type,
                 topic,
                 lambda data, t=topic, k=message_type: self._on_message(t, k, data),
-                qos,
+                reader_qos(qos),
                 raw=True,
             )
         self._diagnostics = DiagnosticsPublisher(self, self._report)
