@@ -71,7 +71,7 @@ REBOOT_ANSWER_S = 2.0
 
 #: Where Linux shows each USB-serial adapter (ttyUSB*), its ``latency_timer`` (ms) among them.
 USB_SERIAL_SYSFS = Path("/sys/bus/usb-serial/devices")
-#: Longest USB latency timer (ms) under which replies arrive within the SDK's timeout.
+#: Longest USB latency timer (ms) the bridge takes without a warning (docs/hardware.md: 1 ms).
 ADAPTER_LATENCY_TIMER_MAX_MS = 1
 
 #: What a vanished port raises through pyserial: SerialException (an OSError), or termios.error
