@@ -39,8 +39,9 @@ SCENARIO = {
 PATIENT_S = 60.0
 #: Wall time the harness gives tick 0 for its answer before it starts the run again (an
 #: answer takes milliseconds; only a lost tick waits this long).
-START_ANSWER_S = 20.0
-START_ATTEMPTS = 3
+START_ANSWER_S = 10.0
+#: Starts tried: with two busy loops beside it, 4 of 7 starts here lost tick 0.
+START_ATTEMPTS = 5
 STALL_S = 3.0
 TICK_S = 1.0 / TICK_RATE_HZ
 
@@ -124,7 +125,12 @@ def _lockstep_run_once(
         try:
             graph.spin_until(lambda: bridge.sim.tick > 0, START_ANSWER_S)
         except AssertionError:
-            raise StartLostError(f"no answer to tick 0 within {START_ANSWER_S} s") from None
+            heard = {
+                k: recorder.table._current[k] for k in ("t", "aw_raw", "cs", "us", "v", "m_tc")
+            }
+            raise StartLostError(
+                f"no answer to tick 0 within {START_ANSWER_S} s; the recorder's open row: {heard}"
+            ) from None
 
         def finished() -> bool:
             if between_spins is not None:
