@@ -96,16 +96,8 @@ def _lockstep_run_once(
     processes: dict[str, NodeProcess] = {}
     state: dict = {"processes": processes}
     try:
-        recorder = graph.add(RecorderNode, use_sim_time=True)
-        probe = graph.probe()
-        state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
-        bridge = graph.add(
-            HookedBridge,
-            mode="lockstep",
-            lockstep_min_subscribers=2,
-            lockstep_timeout_s=PATIENT_S,
-            **SCENARIO,
-        )
+        # The controller first, as the scripts and the launch file start it: the processes
+        # meet each other while the bridge is built (PyBullet, seconds).
         for executable in CONTROLLER:
             processes[executable] = NodeProcess(
                 PACKAGES[executable],
@@ -116,6 +108,16 @@ def _lockstep_run_once(
                 "use_sim_time:=true",
                 log_dir=log_dir,
             )
+        recorder = graph.add(RecorderNode, use_sim_time=True)
+        probe = graph.probe()
+        state["commands"] = probe.publisher(Topics.JOINT_COMMANDS, JointState)
+        bridge = graph.add(
+            HookedBridge,
+            mode="lockstep",
+            lockstep_min_subscribers=2,
+            lockstep_timeout_s=PATIENT_S,
+            **SCENARIO,
+        )
         if before_tick is not None:
             bridge.before_tick = lambda tick: before_tick(tick, state)
         probe.wait_for_subscribers(Topics.JOINT_COMMANDS, count=2)  # the bridge, the recorder
