@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from amos_common.names import Topics
 from amos_experiment.experiment import ExperimentConfig, run
 from amos_testing import ROOT
 
@@ -311,9 +312,30 @@ def test_the_old_give_up_rule_stalls_learning_below_the_escape_threshold(tmp_pat
 WALL_CLOCK_FIELDS = ("wall_time_s", "realtime_factor")
 
 
+#: What the controller sends, topic by topic (relative to the graph's namespace).
+CONTROLLER_OUTPUTS = (Topics.CS, Topics.US, Topics.RHO1, Topics.V, Topics.JOINT_COMMANDS)
+
+
+def controller_messages(out_dir: Path, namespace: str) -> dict[str, list[bytes]]:
+    """Every message of CONTROLLER_OUTPUTS in the run's bag, in the order recorded, as bytes."""
+    from rosbags.highlevel import AnyReader
+
+    found: dict[str, list[bytes]] = {topic: [] for topic in CONTROLLER_OUTPUTS}
+    with AnyReader([out_dir / "bag"]) as reader:
+        for connection, _stamp, raw in reader.messages():
+            topic = connection.topic.removeprefix(f"{namespace}/")
+            if topic in found:
+                found[topic].append(bytes(raw))
+    return found
+
+
 def test_the_composed_controller_gives_the_results_of_the_four_processes(tmp_path: Path) -> None:
-    """``--composed`` (preprocess, ico and cpg in one amos_controller process): the same
-    timeseries.csv, byte for byte, and the same metrics but for the wall-clock fields."""
+    """``--composed`` (preprocess, ico and cpg in one amos_controller process): every message the
+    controller sends, byte for byte and in order, and the same metrics but for the wall-clock
+    fields. The messages, not timeseries.csv: the recorder files a Float32 (no stamp) into the
+    row open when it arrives, and one that came after the next tick's /clock made the two
+    tables differ in one cell (us, one row late) with every message the same (CI-like run,
+    2026-12-21; docs/reliability.md, Known limits)."""
     results = {}
     for composed in (False, True):
         config = ExperimentConfig(
@@ -325,10 +347,14 @@ def test_the_composed_controller_gives_the_results_of_the_four_processes(tmp_pat
         results[composed] = run(config, tmp_path / str(composed), out=lambda _: None)
     logs = {k: sorted(p.name for p in (tmp_path / str(k)).glob("*.log")) for k in results}
     assert logs[True] == ["amos_controller.log", "sim_bridge_node.log"], logs
-    separate, composed = (results[k] for k in (False, True))
-    assert (composed.out_dir / "timeseries.csv").read_bytes() == (
-        separate.out_dir / "timeseries.csv"
-    ).read_bytes()
+    composed = results[True]
+    sent = {
+        k: controller_messages(results[k].out_dir, f"/composed_{k}_{tmp_path.name}")
+        for k in results
+    }
+    assert all(len(sent[False][t]) > 400 for t in CONTROLLER_OUTPUTS), sent[False].keys()
+    for topic in CONTROLLER_OUTPUTS:
+        assert sent[True][topic] == sent[False][topic], topic
     without_wall = [
         {k: v for k, v in r.metrics.items() if k not in WALL_CLOCK_FIELDS} for r in results.values()
     ]
