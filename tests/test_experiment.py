@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from amos_common.names import Topics
 from amos_experiment.experiment import ExperimentConfig, run
+from amos_recorder.bag import BAG_FOLDER
 from amos_testing import ROOT
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -321,7 +322,7 @@ def controller_messages(out_dir: Path, namespace: str) -> dict[str, list[bytes]]
     from rosbags.highlevel import AnyReader
 
     found: dict[str, list[bytes]] = {topic: [] for topic in CONTROLLER_OUTPUTS}
-    with AnyReader([out_dir / "bag"]) as reader:
+    with AnyReader([out_dir / BAG_FOLDER]) as reader:
         for connection, _stamp, raw in reader.messages():
             topic = connection.topic.removeprefix(f"{namespace}/")
             if topic in found:
@@ -336,22 +337,20 @@ def test_the_composed_controller_gives_the_results_of_the_four_processes(tmp_pat
     row open when it arrives, and one that came after the next tick's /clock made the two
     tables differ in one cell (us, one row late) with every message the same (CI-like run,
     2026-12-21; docs/reliability.md, Known limits)."""
-    results = {}
+    results, namespaces = {}, {}
     for composed in (False, True):
+        namespaces[composed] = f"/composed_{composed}_{tmp_path.name}"
         config = ExperimentConfig(
             attacks=3,
             composed=composed,
-            namespace=f"/composed_{composed}_{tmp_path.name}",
+            namespace=namespaces[composed],
             launcher=(str(ROOT / "scripts" / "ros2run.sh"),),
         )
         results[composed] = run(config, tmp_path / str(composed), out=lambda _: None)
     logs = {k: sorted(p.name for p in (tmp_path / str(k)).glob("*.log")) for k in results}
     assert logs[True] == ["amos_controller.log", "sim_bridge_node.log"], logs
     composed = results[True]
-    sent = {
-        k: controller_messages(results[k].out_dir, f"/composed_{k}_{tmp_path.name}")
-        for k in results
-    }
+    sent = {k: controller_messages(results[k].out_dir, namespaces[k]) for k in results}
     assert all(len(sent[False][t]) > 400 for t in CONTROLLER_OUTPUTS), sent[False].keys()
     for topic in CONTROLLER_OUTPUTS:
         assert sent[True][topic] == sent[False][topic], topic
