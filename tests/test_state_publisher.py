@@ -254,15 +254,21 @@ def test_either_state_publisher_gives_the_descriptions_frames_with_the_same_qos(
     movable = {(prefix + t.parent, prefix + t.child) for t in frames.moving_transforms({})}
     assert {(t.header.frame_id, t.child_frame_id) for t in tf[0].transforms} == movable
     assert {_stamp(t) for t in tf[0].transforms} == {(3, 500)}
-    durability = {
-        topic: {
-            i.qos_profile.durability
-            for i in probe.get_publishers_info_by_topic(topic)
-            if i.node_name == f"state_{package}"
+
+    def durability() -> dict[str, set]:
+        return {
+            topic: {
+                i.qos_profile.durability
+                for i in probe.get_publishers_info_by_topic(topic)
+                if i.node_name == f"state_{package}"
+            }
+            for topic in (Topics.TF_STATIC, Topics.TF)
         }
-        for topic in (Topics.TF_STATIC, Topics.TF)
-    }
-    assert durability == {
+
+    # An endpoint's node name comes with its participant's discovery info, which can reach the
+    # graph after its first messages: wait for both to be named before reading their QoS.
+    graph.spin_until(lambda: all(durability().values()), timeout_s=60)
+    assert durability() == {
         Topics.TF_STATIC: {DurabilityPolicy.TRANSIENT_LOCAL},
         Topics.TF: {DurabilityPolicy.VOLATILE},
     }
