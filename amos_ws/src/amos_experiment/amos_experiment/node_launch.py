@@ -90,7 +90,15 @@ def start_node(
     """Start ``command`` in a session of its own (its process group: :func:`stop_nodes` and
     :func:`kill_group` reach every process it starts), its output to ``log_path`` (appended to
     with ``append``, so that a restarted node keeps the first run's output); ``preexec_fn`` runs
-    in the child before the command."""
+    in the child before the command. SIGINT is the default in the child even when this process
+    ignores it (as a job a script puts in the background does), so that :func:`stop_nodes`
+    reaches it."""
+
+    def child_setup() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        if preexec_fn is not None:
+            preexec_fn()
+
     with open(log_path, "a" if append else "w") as log:
         return subprocess.Popen(
             list(command),
@@ -98,7 +106,7 @@ def start_node(
             stderr=subprocess.STDOUT,
             start_new_session=True,
             env=env,
-            preexec_fn=preexec_fn,
+            preexec_fn=child_setup,
         )
 
 

@@ -57,11 +57,17 @@ def test_stop_nodes_kills_a_process_that_ignores_sigint(tmp_path: Path) -> None:
         "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
         "print('up', flush=True); time.sleep(60)"
     )
-    stubborn = start_node([sys.executable, "-c", ignores], tmp_path / "stubborn.log")
-    polite = start_node(
-        [sys.executable, "-c", "import time; print('up', flush=True); time.sleep(60)"],
-        tmp_path / "polite.log",
-    )
+    # Started as from a script's background job, which inherits SIGINT ignored: the polite one
+    # must still get the default (Python's KeyboardInterrupt).
+    inherited = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        stubborn = start_node([sys.executable, "-c", ignores], tmp_path / "stubborn.log")
+        polite = start_node(
+            [sys.executable, "-c", "import time; print('up', flush=True); time.sleep(60)"],
+            tmp_path / "polite.log",
+        )
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     deadline = time.monotonic() + 30
     # Both are up (the stubborn one's SIGINT handler is set), so that the polite one stops on
     # SIGINT at once even on a loaded machine, and only the stubborn one outlives the timeout.
