@@ -70,6 +70,7 @@ class EmulatorLink:
         self._ready = threading.Event()
         self._wake_read, self._wake_write = os.pipe()
         self._thread: threading.Thread | None = None
+        self._heartbeat: threading.Thread | None = None
         self.write_errors = 0
 
     # --- life cycle ------------------------------------------------------------------------
@@ -82,7 +83,11 @@ class EmulatorLink:
             raise FileExistsError(f"{self.link} exists and is not a symlink; not replacing it")
         self._open_pty()
         self._thread = threading.Thread(target=self._serve, name="bus-emulator", daemon=True)
+        self._heartbeat = threading.Thread(
+            target=self._beat, name="bus-emulator-heartbeat", daemon=True
+        )
         self._thread.start()
+        self._heartbeat.start()
         self._ready.set()
         return self
 
@@ -94,9 +99,10 @@ class EmulatorLink:
         """Stop serving, close the pty and remove the link (if it still points at it)."""
         self._stopping.set()
         self._wake()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
+        for thread in (self._thread, self._heartbeat):
+            if thread is not None:
+                thread.join(timeout=5.0)
+        self._thread = self._heartbeat = None
         with self._lock:
             self._close_pty()
         for fd in (self._wake_read, self._wake_write):
@@ -164,6 +170,12 @@ class EmulatorLink:
             os.write(self._wake_write, b"x")
 
     # --- serving ---------------------------------------------------------------------------
+
+    def _beat(self) -> None:
+        """The bus's heartbeat: while this process does not run, its devices' clock stops."""
+        self.bus.beat()
+        while not self._stopping.wait(self.bus.stalls.period_s):
+            self.bus.beat()
 
     def _serve(self) -> None:
         while not self._stopping.is_set():
@@ -595,6 +607,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         baud_rate=args.baud,
         return_delay_us=args.return_delay_us,
     )
+    bus.report = lambda line: print(f"bus_emulator: {line}", flush=True)
     stopping = threading.Event()
 
     def request_stop(signum: int, frame: object) -> None:

@@ -36,6 +36,9 @@ Modelling choices (docs/hardware.md, "bus emulator"):
   fast sync/bulk read the chain stops at a silent device: the reply is cut short there (none
   at all if the first one is silent), which the SDK reports as a corrupt or missing packet.
 * An instruction with a bad CRC addressed to one device is answered with CRC error (3).
+* The devices' clock stops while the emulator's process does not run (:class:`StallLedger`):
+  a real servo hears the bytes when the host sends them, the emulator only when it runs again,
+  so without this a stalled emulator would trip watchdogs that real servos would not.
 * Timing: every byte takes ``BITS_PER_BYTE`` bits at the bus baud rate; a device answers after
   the instruction has arrived, plus its Return Delay Time (register 9, x 2 us), plus its own
   bytes; in a sync/bulk read device k answers after devices 0..k-1. A device whose Baud Rate
@@ -82,6 +85,33 @@ def _write_uint(table: bytearray, item: ct.Item, value: int) -> None:
 
 def _read_uint(table: bytearray | bytes, item: ct.Item) -> int:
     return int.from_bytes(table[item.address : item.address + item.size], "little")
+
+
+class StallLedger:
+    """The time the emulator's process was seen not running, from a heartbeat (``beat`` every
+    ``period_s``): a gap between beats longer than ``threshold_s`` counts as a stall beyond
+    it, and so does the gap since the last beat while it lasts. With no beat yet, no stall."""
+
+    def __init__(self, period_s: float = 0.01, threshold_s: float = 0.03) -> None:
+        if not 0.0 < period_s <= threshold_s:
+            raise ValueError(f"need 0 < period_s <= threshold_s, got {period_s}, {threshold_s}")
+        self.period_s = period_s
+        self.threshold_s = threshold_s
+        self.stalled_s = 0.0
+        self._last_beat: float | None = None
+
+    def beat(self, now: float) -> None:
+        self.stalled_s += self._ongoing(now)
+        self._last_beat = now if self._last_beat is None else max(self._last_beat, now)
+
+    def device_time(self, now: float) -> float:
+        """``now`` less every stall so far, the one in progress included (never goes back)."""
+        return now - self.stalled_s - self._ongoing(now)
+
+    def _ongoing(self, now: float) -> float:
+        if self._last_beat is None:
+            return 0.0
+        return max(0.0, now - self._last_beat - self.threshold_s)
 
 
 class Device:
@@ -144,6 +174,10 @@ class Device:
     def heard(self, now: float) -> None:
         """An instruction including this device arrived at ``now``."""
         self._last_heard = now
+
+    def silent_for(self, now: float) -> float:
+        """Seconds since the last instruction including this device."""
+        return now - self._last_heard
 
     def update(self, now: float) -> None:
         """Bring time-driven items up to ``now`` (before the device handles anything)."""
@@ -329,7 +363,7 @@ class ServoDevice(Device):
         self.set(ct.Item(120, 2), int(now * 1000.0) % 32768)
         watchdog = self.table[ct.BUS_WATCHDOG.address]
         if 0 < watchdog < ct.BUS_WATCHDOG_TRIPPED and (
-            now - self._last_heard > watchdog * ct.BUS_WATCHDOG_UNIT_S
+            self.silent_for(now) > watchdog * ct.BUS_WATCHDOG_UNIT_S
         ):
             self.table[ct.BUS_WATCHDOG.address] = ct.BUS_WATCHDOG_TRIPPED
             self.set(ct.GOAL_POSITION, self.present_position)
@@ -532,6 +566,10 @@ class BusEmulator:
         self.baud_rate = baud_rate
         self.baud_code = ct.BAUD_RATE_CODES[baud_rate]
         self.clock = clock
+        #: Fed by the pty server's heartbeat; the devices' time is ``clock()`` less its stalls.
+        self.stalls = StallLedger()
+        #: Called with a line for each Bus Watchdog that trips (the executable prints it).
+        self.report: Callable[[str], None] = lambda _line: None
         self.lock = threading.RLock()
         self.stats = BusStats()
         self.devices: dict[int, Device] = {}
@@ -582,9 +620,25 @@ class BusEmulator:
     def tick(self, now: float | None = None) -> None:
         """Bring every device's time-driven items (watchdog, counters) up to ``now``."""
         with self.lock:
-            now = self.clock() if now is None else now
-            for device in self.devices.values():
-                device.update(now)
+            self._update_devices(self.clock() if now is None else now)
+
+    def beat(self, now: float | None = None) -> None:
+        """The heartbeat of the process serving the bus (see :class:`StallLedger`)."""
+        with self.lock:
+            self.stalls.beat(self.clock() if now is None else now)
+
+    def _update_devices(self, now: float) -> float:
+        """Every device brought up to ``now``; returns the devices' time at ``now``."""
+        device_time = self.stalls.device_time(now)
+        for device in self.devices.values():
+            tripped = isinstance(device, ServoDevice) and device.watchdog_tripped
+            device.update(device_time)
+            if isinstance(device, ServoDevice) and device.watchdog_tripped and not tripped:
+                self.report(
+                    f"servo {device.device_id}: Bus Watchdog tripped, "
+                    f"{device.silent_for(device_time):.3f} s without an instruction"
+                )
+        return device_time
 
     # --- fault hooks -----------------------------------------------------------------------
 
@@ -623,16 +677,14 @@ class BusEmulator:
         with self.lock:
             if self.sensor_board is None:
                 raise KeyError("this bus has no sensor board")
-            self.sensor_board.freeze(on, self.clock())
+            self.sensor_board.freeze(on, self.stalls.device_time(self.clock()))
 
     # --- the bus ---------------------------------------------------------------------------
 
     def handle(self, packet: p.Packet | p.CorruptPacket, now: float | None = None) -> list[Reply]:
         """The replies to one received instruction packet, each with the delay it must wait."""
         with self.lock:
-            now = self.clock() if now is None else now
-            for device in self.devices.values():
-                device.update(now)
+            now = self._update_devices(self.clock() if now is None else now)
             stats = self.stats
             stats.bytes_in += len(packet.raw)
             instruction_s = self.wire_time_s(len(packet.raw))

@@ -456,6 +456,47 @@ def test_executable_serves_the_link_obeys_the_control_fifo_and_stops_on_sigterm(
     assert not control.exists()
 
 
+def test_a_stopped_emulator_trips_no_watchdog_and_one_left_silent_is_reported(
+    tmp_path: Path,
+) -> None:
+    """SIGSTOP for 0.6 s (a host that does not run the emulator), while the host keeps sending:
+    real servos heard every packet in time, so no watchdog may trip. Left without packets
+    afterwards, servo 1's 0.3 s watchdog trips, and the emulator prints it."""
+    path = tmp_path / "ttyAMOS"
+    command, env = emulator_command("--link", str(path), "--ids", "1-3")
+    process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        wait_for(path.is_symlink, 20.0, "link", process)
+        port = sdk.PortHandler(str(path))
+        assert port.openPort()
+        assert PH.write1ByteTxRx(port, 1, ct.TORQUE_ENABLE.address, 1) == (COMM_SUCCESS, 0)
+        assert PH.write1ByteTxRx(port, 1, ct.BUS_WATCHDOG.address, 15) == (COMM_SUCCESS, 0)
+        goals = sdk.GroupSyncWrite(port, PH, ct.GOAL_POSITION.address, 4)  # no reply
+        assert goals.addParam(1, list((2048).to_bytes(4, "little")))
+        process.send_signal(signal.SIGSTOP)
+        try:
+            end = time.monotonic() + 0.6
+            while time.monotonic() < end:  # a 14 Hz host: a goal every 70 ms
+                assert goals.txPacket() == COMM_SUCCESS
+                time.sleep(0.07)
+        finally:
+            process.send_signal(signal.SIGCONT)
+        assert PH.read1ByteTxRx(port, 1, ct.BUS_WATCHDOG.address) == (15, COMM_SUCCESS, 0)
+        deadline = time.monotonic() + 10.0
+        while True:
+            time.sleep(0.4)  # the stimulus: 0.4 s without a packet, more than servo 1's 0.3 s
+            value, result, _error = PH.read1ByteTxRx(port, 1, ct.BUS_WATCHDOG.address)
+            if value == 0xFF:
+                break
+            assert (value, result) == (15, COMM_SUCCESS) and time.monotonic() < deadline
+        port.closePort()
+    finally:
+        assert stop(process) == 0
+    printed = process.stdout.read().splitlines() if process.stdout else []
+    tripped = [line for line in printed if "Bus Watchdog tripped" in line]
+    assert len(tripped) == 1 and tripped[0].startswith("bus_emulator: servo 1: "), printed
+
+
 @pytest.mark.slow
 def test_sim_physics_moves_servos_to_their_goals_and_fills_the_sensor_board(
     tmp_path: Path,

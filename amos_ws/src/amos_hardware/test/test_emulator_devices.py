@@ -9,7 +9,7 @@ import math
 import pytest
 from amos_hardware import control_table as ct
 from amos_hardware import protocol as p
-from amos_hardware.emulator import BusEmulator, ServoDevice
+from amos_hardware.emulator import BusEmulator, ServoDevice, StallLedger
 
 
 class FakeClock:
@@ -121,6 +121,55 @@ def test_watchdog_trips_after_value_times_20_ms_without_an_instruction() -> None
     assert servo.goal_position == 2500 and servo.torque_enabled
     # Packets to other servos do not feed servo 1's watchdog; servo 2's is off.
     assert read(bus, 2, ct.BUS_WATCHDOG) == (0, 0)
+
+
+def beat_until(bus: BusEmulator, clock: FakeClock, end: float, period_s: float = 0.01) -> None:
+    """The pty server's heartbeat, running on time until ``end``."""
+    while clock.now + period_s <= end + 1e-9:
+        clock.now += period_s
+        bus.beat()
+
+
+def test_a_stall_of_the_emulator_itself_trips_no_watchdog_but_silence_still_does() -> None:
+    """Stopped for 0.5 s (descheduled on a loaded host), the emulator reads the bridge's next
+    packet only when it runs again: real servos heard it in time. With the heartbeat on time,
+    0.3 s without an instruction still trips, and the trip is reported once."""
+    bus, clock = make_bus()
+    lines: list[str] = []
+    bus.report = lines.append
+    bus.beat()
+    assert write(bus, 1, ct.TORQUE_ENABLE, 1) == 0
+    assert write(bus, 1, ct.BUS_WATCHDOG, 15) == 0  # 300 ms
+    beat_until(bus, clock, clock.now + 0.05)
+    clock.now += 0.5  # the process stalled: no beat, no packet read
+    assert read(bus, 1, ct.BUS_WATCHDOG) == (0, 15)
+    bus.beat()
+    beat_until(bus, clock, clock.now + 0.29)
+    bus.tick()
+    assert bus.servo(1).get(ct.BUS_WATCHDOG) == 15 and lines == []
+    beat_until(bus, clock, clock.now + 0.03)
+    bus.tick()
+    bus.tick()
+    assert bus.servo(1).get(ct.BUS_WATCHDOG) == 0xFF
+    assert len(lines) == 1 and lines[0].startswith("servo 1: Bus Watchdog tripped, 0.3"), lines
+
+
+def test_the_stall_ledger_counts_gaps_beyond_its_threshold_and_never_goes_back() -> None:
+    ledger = StallLedger(period_s=0.01, threshold_s=0.03)
+    assert ledger.device_time(5.0) == 5.0  # no heartbeat yet: no stall
+    times = []
+    for now in (0.0, 0.01, 0.035, 0.065, 0.1, 0.2, 0.25, 0.3, 0.31):
+        times.append(ledger.device_time(now))
+        ledger.beat(now)
+        times.append(ledger.device_time(now))
+    # Gaps of 0.025..0.035 s are jitter (0.005 over the threshold at 0.1); 0.1 s is a stall of
+    # 0.07 s; 0.05 s gaps are 0.02 s each.
+    assert ledger.stalled_s == pytest.approx(0.005 + 0.07 + 0.02 + 0.02)
+    assert times == sorted(times)
+    assert ledger.device_time(0.32) == pytest.approx(0.32 - ledger.stalled_s)
+    assert ledger.device_time(0.41) == pytest.approx(0.31 + 0.03 - ledger.stalled_s)
+    with pytest.raises(ValueError):
+        StallLedger(period_s=0.05, threshold_s=0.03)
 
 
 def test_tripped_watchdog_refuses_goals_with_range_error_until_zero_is_written() -> None:
