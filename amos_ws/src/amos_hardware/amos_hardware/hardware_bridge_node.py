@@ -34,7 +34,7 @@ from std_srvs.srv import Trigger
 
 from amos_hardware.calibration import JOINT_COUNT, MAX_SERVO_ID, Calibration
 from amos_hardware.control_table import BAUD_RATE_CODES, DEFAULT_BAUD_RATE
-from amos_hardware.health import BusHealth
+from amos_hardware.health import BusHealth, late_tick_warning
 from amos_hardware.safety import Mode, TorqueSupervisor
 from amos_hardware.servo_bus import (
     PortLostError,
@@ -277,8 +277,13 @@ class HardwareBridgeNode(Node):
     # --- the tick ------------------------------------------------------------------------
     def _tick(self) -> None:
         start = time.monotonic()
-        if self._last_tick_start is not None and start - self._last_tick_start > 1.5 * self._period:
-            self._count("ticks_overrun")
+        if self._last_tick_start is not None:
+            gap = start - self._last_tick_start
+            if gap > 1.5 * self._period:
+                self._count("ticks_overrun")
+            late = late_tick_warning(gap, self.params["bus_watchdog_s"], self.supervisor.torque_on)
+            if late is not None:
+                self.get_logger().warning(late, throttle_duration_sec=WARN_THROTTLE_S)
         self._last_tick_start = start
         if not self.bus.is_open:
             if start >= self._reopen_at:

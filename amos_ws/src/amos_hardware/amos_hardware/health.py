@@ -19,6 +19,20 @@ from amos_hardware.servo_bus import ServoRead, ServoState
 
 #: A servo silent for longer than this (s) makes the bridge hold the standing posture.
 SILENT_HOLD_S = 0.5
+#: With torque on, a tick that starts later than this share of the Bus Watchdog period after
+#: the one before is logged: a little more and the servos would have stopped.
+LATE_TICK_SHARE = 0.5
+
+
+def late_tick_warning(gap_s: float, watchdog_s: float, torque_on: bool) -> str | None:
+    """The warning for a tick that starts ``gap_s`` after the previous one (None if on time
+    or limp): the bridge's process was held up (a loaded host, a blocking call)."""
+    if not torque_on or gap_s <= LATE_TICK_SHARE * watchdog_s:
+        return None
+    return (
+        f"a tick began {gap_s:.3f} s after the one before: the bridge was held up, and the "
+        f"servos' Bus Watchdog stops them after {watchdog_s} s without a packet"
+    )
 
 
 @dataclass

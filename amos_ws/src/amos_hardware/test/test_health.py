@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from amos_hardware.health import SILENT_HOLD_S, BusHealth, ServoHealth
+from amos_hardware.health import SILENT_HOLD_S, BusHealth, ServoHealth, late_tick_warning
 from amos_hardware.servo_bus import ServoRead, ServoState
 
 JOINTS = {1: "tr_coxa", 2: "tr_femur"}
@@ -128,3 +128,10 @@ def test_the_age_of_the_last_good_read_is_given_to_the_millisecond() -> None:
     bus = BusHealth(JOINTS)
     bus.update(1.0, _read({1: _state(), 2: _state()}))
     assert bus.values(1.1234)["tr_coxa.last_good_read_s"] == 0.123
+
+
+def test_a_tick_later_than_half_the_bus_watchdog_is_a_warning_while_torque_is_on() -> None:
+    assert late_tick_warning(0.15, 0.3, torque_on=True) is None  # the boundary: not yet
+    warning = late_tick_warning(0.151, 0.3, torque_on=True)
+    assert warning is not None and "0.151 s" in warning and "0.3 s" in warning, warning
+    assert late_tick_warning(2.0, 0.3, torque_on=False) is None  # limp: nothing can stop
