@@ -3,6 +3,13 @@ hardware_bridge_node and ``bus_emulator --physics sim``, in real time, learns an
 simulation: caught in attacks 1 and 2 (rho1 0.35, then 0.70), escaped on the sound alone from
 attack 3 on. "Caught" is a US onset (the predator came within IR7 range): under the default
 attack end (pursuit) every attack ends ``outrun``, the caught ones after the reflex escape.
+
+The run is in real time, so a host that holds up the bridge's process for a few ticks (seen on
+a CI machine running two suites at once) trips the default 0.3 s Bus Watchdog, and the bridge
+then rightly holds its standing posture. This test is about learning over the bus, not about
+the watchdog, so it runs with the longest watchdog the parameter takes (2.5 s); the watchdog's
+own behaviour is tested in test_hardware_bridge_node (a bridge that falls silent, arming over a
+slow link) and in the emulator's tests.
 """
 
 from __future__ import annotations
@@ -14,10 +21,15 @@ from amos_experiment import emulated
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
+#: The upper end of hardware_bridge_node's bus_watchdog_s (docs/parameters.md).
+LONGEST_BUS_WATCHDOG_S = 2.5
+
 
 @pytest.mark.timeout(emulated.STARTUP_TIMEOUT_S * 4 + 6 * emulated.SECONDS_PER_ATTACK)
 def test_the_emulated_robot_learns_and_escapes_as_in_simulation(tmp_path) -> None:
-    result = emulated.run_emulated(tmp_path, seed=0, attacks=6, out=lambda _line: None)
+    result = emulated.run_emulated(
+        tmp_path, seed=0, attacks=6, bus_watchdog_s=LONGEST_BUS_WATCHDOG_S, out=lambda _line: None
+    )
 
     assert result == json.loads((tmp_path / "metrics.json").read_text())
     assert result["robot"] == "emulated" and result["finished"], result

@@ -79,9 +79,15 @@ def emulator_command(launcher: Sequence[str], out_dir: Path, seed: int) -> list[
     ]
 
 
-def bridge_command(launcher: Sequence[str], namespace: str, port: Path) -> list[str]:
-    """hardware_bridge_node on ``port``, limp until ``~/torque_on``."""
-    return node_launch.node_command(launcher, BRIDGE, namespace, {"port": str(port)})
+def bridge_command(
+    launcher: Sequence[str], namespace: str, port: Path, bus_watchdog_s: float | None = None
+) -> list[str]:
+    """hardware_bridge_node on ``port``, limp until ``~/torque_on`` (its Bus Watchdog period
+    the package default unless ``bus_watchdog_s`` is given)."""
+    parameters: dict[str, Any] = {"port": str(port)}
+    if bus_watchdog_s is not None:
+        parameters["bus_watchdog_s"] = bus_watchdog_s
+    return node_launch.node_command(launcher, BRIDGE, namespace, parameters)
 
 
 def controller_parameters(
@@ -273,6 +279,7 @@ def run_emulated(
     namespace: str = DEFAULT_NAMESPACE,
     launcher: Sequence[str] = (),
     weight_file: str = "",
+    bus_watchdog_s: float | None = None,
     stop_signal: Callable[[], int | None] = lambda: None,
     out: Callable[[str], None] = print,
 ) -> dict[str, Any]:
@@ -280,7 +287,8 @@ def run_emulated(
 
     bus_emulator plays the default scenario, so ``attacks`` can only be fewer than its
     attacks (the run then stops after attack ``attacks``). A stop signal ends the run early:
-    everything is stopped and the metrics say ``stopped``.
+    everything is stopped and the metrics say ``stopped``. ``bus_watchdog_s`` sets the
+    bridge's Bus Watchdog period (default: the bridge's own).
     """
     most = ScenarioConfig().attacks
     if not 1 <= attacks <= most:
@@ -296,7 +304,9 @@ def run_emulated(
     started = time.monotonic()
     stopped = None
     try:
-        follower = _start_and_arm(run, out_dir, seed, mu, profile, namespace, launcher, weight_file)
+        follower = _start_and_arm(
+            run, out_dir, seed, mu, profile, namespace, launcher, weight_file, bus_watchdog_s
+        )
         out(f"armed at simulated t = {follower.status.get('sim_time', 0.0):.1f} s; following")
         _follow(run, follower, attacks, STARTUP_TIMEOUT_S + attacks * SECONDS_PER_ATTACK)
     except StoppedError as error:
@@ -319,6 +329,7 @@ def _start_and_arm(
     namespace: str,
     launcher: Sequence[str],
     weight_file: str,
+    bus_watchdog_s: float | None,
 ) -> ScenarioFollower:
     """The controller, then the bus (waited for its link), then the bridge, then arming."""
     parameters = controller_parameters(out_dir, mu, profile, weight_file)
@@ -330,7 +341,7 @@ def _start_and_arm(
         stale.unlink(missing_ok=True)
     run.start(EMULATOR, emulator_command(launcher, out_dir, seed))
     run.wait_until(lambda: link.exists() and log_path.exists(), "the bus link", STARTUP_TIMEOUT_S)
-    run.start(BRIDGE, bridge_command(launcher, namespace, link))
+    run.start(BRIDGE, bridge_command(launcher, namespace, link, bus_watchdog_s))
     message = _arm(run)
     follower = ScenarioFollower(open(log_path, encoding="utf-8"))
     follower.read(run.observer.rho1)
