@@ -480,8 +480,19 @@ class ServoBus:
             values = self._group_read_item(BUS_WATCHDOG, failed)
             failed = [i for i in failed if values.get(i) != units]
             if not failed:
-                break
-        return failed
+                return []
+        # One silent servo fails the whole group read: name the servos that did not take it,
+        # one by one (arming is refused now, so no countdown is at stake); all of them if each
+        # did after all (then the group read, which arming needs, is what fails).
+        missing = [i for i in failed if not self._holds(i, BUS_WATCHDOG, units)]
+        return missing or failed
+
+    def _holds(self, dxl_id: int, item: Item, value: int) -> bool:
+        """Whether ``dxl_id`` answers that ``item`` holds ``value``."""
+        try:
+            return self._read(dxl_id, item) == value
+        except ServoRefusedError:
+            return False
 
     def _group_read_item(self, item: Item, ids: Sequence[int]) -> dict[int, int]:
         """``item`` of each of ``ids`` by one sync read (every servo hears it at once); the
