@@ -18,11 +18,12 @@ import json
 
 import pytest
 from amos_experiment import emulated
+from amos_hardware.hardware_bridge_node import PARAMETERS as BRIDGE_PARAMETERS
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-#: The upper end of hardware_bridge_node's bus_watchdog_s (docs/parameters.md).
-LONGEST_BUS_WATCHDOG_S = 2.5
+#: The upper end of hardware_bridge_node's bus_watchdog_s (2.5 s, docs/parameters.md).
+LONGEST_BUS_WATCHDOG_S = next(s.maximum for s in BRIDGE_PARAMETERS if s.name == "bus_watchdog_s")
 
 
 @pytest.mark.timeout(emulated.STARTUP_TIMEOUT_S * 4 + 6 * emulated.SECONDS_PER_ATTACK)
